@@ -1,0 +1,204 @@
+"""Public NumPy API: SPH(2) operators on any point cloud.
+
+>>> res = evaluate_operators(positions, values, volumes, h, box=None,
+...                          kernel="wendland_c2", regularizer="none")
+
+Taichi is initialised with the package defaults (CPU, f64) on first use unless the caller ran
+:func:`taichi_sph2.runtime.init`. Compiled kernels are cached per Taichi runtime, dimension,
+kernel and regularizer structure, and take every array as an argument, so later calls with
+other particle counts, h or lambda reuse them.
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from taichi_sph2 import runtime
+from taichi_sph2.operators.monomials import n_unknowns, x_to_hessian
+from taichi_sph2.particles.domain import Domain
+
+DEFAULT_CAPACITY = {2: 64, 3: 192}  # formulation.md §1.3 buffer sizes; grown on overflow
+
+_cache: dict = {}
+
+
+@dataclass
+class OperatorResult:
+    """Operator values per particle. With K fields the field axis is last.
+
+    ``gradient1`` (N, d[, K]) = <grad>(1); ``gradient2`` = <grad>(2); ``hessian`` (N, d, d[, K]);
+    ``laplacian`` (N[, K]) = c . x (full inverse / regularized); ``laplacian_ni`` (trace of y,
+    the "no inverse" baseline) and ``laplacian_sum`` (classical kernel-sum Laplacian);
+    ``x`` (N, n[, K]) the raw unknowns; ``cond`` (N,) kappa(M_i); ``sigma_min`` (N,);
+    ``lam`` (N,) the lambda used; ``dH`` (N,) ``||M_i - H0||_F``; ``flags`` (N,) bit field
+    (:mod:`taichi_sph2.operators.flags`); ``n_neighbors`` (N,); ``M`` (N, n, n).
+    """
+
+    gradient1: np.ndarray
+    gradient2: np.ndarray
+    hessian: np.ndarray
+    laplacian: np.ndarray
+    laplacian_ni: np.ndarray
+    laplacian_sum: np.ndarray
+    x: np.ndarray
+    cond: np.ndarray
+    sigma_min: np.ndarray
+    cond_A: np.ndarray
+    lam: np.ndarray
+    dH: np.ndarray
+    flags: np.ndarray
+    n_neighbors: np.ndarray
+    M: np.ndarray
+    H0: np.ndarray
+    neighbor_capacity: int
+    state: dict | None = field(default=None)
+
+    def __getitem__(self, key: str):
+        return getattr(self, key)
+
+    @property
+    def divergence(self) -> np.ndarray:
+        """``<div u>_(2) = sum_a [<grad u_a>_(2)]_a`` for a vector field given as K = d fields."""
+        g = self.gradient2
+        if g.ndim != 3 or g.shape[1] != g.shape[2]:
+            raise ValueError("divergence needs values of shape (N, d): one field per component")
+        return np.einsum("iaa->i", g)
+
+
+def _validate(positions, values, volumes, h):
+    x = np.asarray(positions, dtype=np.float64)
+    if x.ndim != 2 or x.shape[1] not in (2, 3):
+        raise ValueError(f"positions must have shape (N, d) with d = 2 or 3, got {x.shape}")
+    N, dim = x.shape
+    if N < 1:
+        raise ValueError("positions must hold at least one particle")
+    v = np.asarray(values, dtype=np.float64)
+    if v.ndim not in (1, 2) or v.shape[0] != N:
+        raise ValueError(f"values must have shape ({N},) or ({N}, K), got {v.shape}")
+    V = np.asarray(volumes, dtype=np.float64)
+    if V.shape != (N,):
+        raise ValueError(f"volumes must have shape ({N},), got {V.shape}")
+    for name, arr in (("positions", x), ("values", v), ("volumes", V)):
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"{name} contain NaN or Inf")
+    if np.any(V <= 0.0):
+        raise ValueError("volumes must be positive")
+    if not (np.isscalar(h) and np.isfinite(h) and h > 0.0):
+        raise ValueError(f"h must be a positive finite number, got {h!r}")
+    return x, v, V, float(h)
+
+
+def _engine(dim: int, kernel_name: str):
+    from taichi_sph2.kernels import make_kernel
+    from taichi_sph2.operators.sph2 import SPH2Engine
+    from taichi_sph2.particles.neighbors import CellList
+
+    key = (runtime.generation(), "engine", dim, kernel_name)
+    if key not in _cache:
+        _cache[key] = (SPH2Engine(dim, make_kernel(kernel_name, dim)), CellList(dim))
+    return _cache[key]
+
+
+def compiled_regularizer(reg):
+    """The canonical instance for ``reg``'s compile-time structure (a template argument is
+    keyed by object identity, so reusing one instance per structure avoids recompiles)."""
+    key = (runtime.generation(), "reg", reg.static_key())
+    return _cache.setdefault(key, reg)
+
+
+def evaluate_operators(
+    positions,
+    values,
+    volumes,
+    h,
+    *,
+    box=None,
+    kernel: str = "wendland_c2",
+    regularizer: str = "none",
+    regularizer_options: dict | None = None,
+    neighbor_capacity: int | None = None,
+    dx: float | None = None,
+) -> OperatorResult:
+    """Evaluate the SPH(2) operators for one layout and one or more fields.
+
+    Parameters
+    ----------
+    positions : (N, d) array, d = 2 or 3.
+    values : (N,) or (N, K) array; K fields share one geometry.
+    volumes : (N,) array of particle volumes ``V_j = m_j / rho_j`` (> 0).
+    h : smoothing length (support ``2h`` for the Wendland kernels).
+    box : None (open space) or a per-axis sequence of periodic lengths (None entries: open axis).
+        Positions outside ``[0, L)`` on a periodic axis are wrapped (documented handling).
+    kernel : one of :data:`taichi_sph2.kernels.KERNELS`.
+    regularizer, regularizer_options : name and options, as in the Hydra group ``regularizer/``.
+    neighbor_capacity : initial list capacity (default 64 in 2D, 192 in 3D); grown on overflow.
+    dx : lattice spacing for the lattice operator ``H0`` (default ``mean(V)^(1/d)``).
+    """
+    from taichi_sph2.operators.reference import lattice_moment_matrix
+    from taichi_sph2.regularizers import make_regularizer
+
+    x, v, V, h = _validate(positions, values, volumes, h)
+    N, dim = x.shape
+    domain = Domain.from_box(dim, box)
+    x = domain.wrap(x)
+    phi = v[:, None] if v.ndim == 1 else v
+    K = phi.shape[1]
+    runtime.ensure_initialized()
+    engine, cells = _engine(dim, kernel)
+    reg = make_regularizer(regularizer, dim, **dict(regularizer_options or {}))
+    dx = float(np.mean(V) ** (1.0 / dim)) if dx is None else float(dx)
+    if not (np.isfinite(dx) and dx > 0):
+        raise ValueError(f"dx must be a positive finite number, got {dx!r}")
+    H0 = lattice_moment_matrix(dim, kernel, h / dx)
+    H0inv = np.linalg.inv(H0)
+
+    cap = int(neighbor_capacity or DEFAULT_CAPACITY[dim])
+    nl = cells.build(x, engine.kernel.support_radius(h), domain, cap, on_overflow="grow")
+    out = _evaluate_layout(engine, reg, x, V, h, domain, nl, H0, H0inv, phi)
+    return _result(out, nl, H0, dim, v.ndim == 1)
+
+
+def _evaluate_layout(engine, reg, x, V, h, domain, nl, H0, H0inv, phi, b=None):
+    from taichi_sph2.operators.sph2 import allocate_fields, allocate_layout
+
+    N, dim = x.shape
+    K = phi.shape[1]
+    lay = allocate_layout(N, nl.capacity, dim)
+    box = domain.box_array()
+    engine.geometry(
+        x, V, nl.nbr, nl.count, box, h, lay["L"], lay["gwt"], lay["G"], lay["T"], lay["M"],
+        lay["condA"], lay["flags"],
+    )
+    engine.solve_operator(
+        compiled_regularizer(reg), np.ascontiguousarray(reg.params(), dtype=np.float64),
+        lay["M"], H0, H0inv, lay["R"], lay["lam"], lay["dH"], lay["cond"], lay["sigma_min"],
+        lay["flags"],
+    )
+    flds = allocate_fields(N, K, dim)
+    b = np.zeros((N, K, n_unknowns(dim))) if b is None else b
+    engine.fields(
+        x, V, nl.nbr, nl.count, box, h, lay["gwt"], lay["G"], lay["R"], b,
+        np.ascontiguousarray(phi), flds["g1"], flds["y"], flds["x"], flds["g2"], flds["lap"],
+        flds["lap_ni"], flds["lap_sum"],
+    )
+    return {**lay, **flds}
+
+
+def _result(out, nl, H0, dim, squeeze):
+    def fields_last(a):  # (N, K, ...) -> (N, ..., K)
+        return np.moveaxis(a, 1, -1)
+
+    g1 = fields_last(out["g1"])
+    g2 = fields_last(out["g2"])
+    xs = fields_last(out["x"])
+    hess = np.moveaxis(x_to_hessian(out["x"], dim), 1, -1)
+    lap, ni, sm = out["lap"], out["lap_ni"], out["lap_sum"]
+    if squeeze:
+        g1, g2, xs, hess = g1[..., 0], g2[..., 0], xs[..., 0], hess[..., 0]
+        lap, ni, sm = lap[:, 0], ni[:, 0], sm[:, 0]
+    return OperatorResult(
+        gradient1=g1, gradient2=g2, hessian=hess, laplacian=lap, laplacian_ni=ni,
+        laplacian_sum=sm, x=xs, cond=out["cond"], sigma_min=out["sigma_min"],
+        cond_A=out["condA"], lam=out["lam"], dH=out["dH"], flags=out["flags"],
+        n_neighbors=nl.count.copy(), M=out["M"], H0=H0, neighbor_capacity=nl.capacity,
+    )

@@ -1,0 +1,102 @@
+"""Vectorised NumPy reference of formulation.md §§2-4 (the CPU oracle, §10).
+
+Dense all-pairs, O(N^2) memory: meant for N up to a few thousand. It shares nothing with the
+Taichi engine except the kernel's NumPy shape functions (themselves checked by quadrature) and
+the monomial ordering. Also computes the lattice moment matrix ``H0`` (§6.4) and the
+continuum one (§1.4).
+"""
+
+from functools import lru_cache
+
+import numpy as np
+
+from taichi_sph2.kernels import make_kernel
+from taichi_sph2.operators.monomials import monomials, n_unknowns, trace_selector
+from taichi_sph2.particles.domain import Domain
+from taichi_sph2.particles.neighbors import COINCIDENT_FRACTION
+
+
+def reference_operators(positions, values, volumes, h, domain: Domain, kernel: str = "wendland_c2"):
+    """All SPH(2) quantities for every particle; ``values`` is (N, K).
+
+    Returns a dict with ``A, L, G, T, M, g1 (N,d,K), y, x (N,n,K), g2, lap, lap_ni, lap_sum``.
+    Uses ``np.linalg.solve`` on ``M_i`` (no regularization): callers must keep M invertible.
+    """
+    x = np.asarray(positions, dtype=np.float64)
+    phi = np.asarray(values, dtype=np.float64)
+    phi = phi[:, None] if phi.ndim == 1 else phi
+    V = np.asarray(volumes, dtype=np.float64)
+    N, dim = x.shape
+    ker = make_kernel(kernel, dim)
+    rc = ker.support_radius(h)
+    d = domain.min_image_np(x[None, :, :] - x[:, None, :])  # d[i, j] = r_ij = r_j - r_i
+    r = np.sqrt(np.einsum("ija,ija->ij", d, d))
+    mask = (r < rc) & (r > COINCIDENT_FRACTION * rc)
+    np.fill_diagonal(mask, False)
+    rs = np.where(mask, r, 1.0)
+    dw = np.where(mask, ker.dwdr_np(rs, h), 0.0)
+    gw = -dw[..., None] * d / rs[..., None]  # grad w_ij, points from i to j
+    A = np.einsum("j,ija,ijb->iab", V, gw, d)
+    L = np.linalg.inv(A)
+    gwt = np.einsum("iab,ijb->ija", L, gw)
+    s = monomials(d) * mask[..., None]
+    G = np.einsum("j,ijm,ija->ima", V, s, gwt)
+    omega = np.where(mask, V[None, :] * np.einsum("ija,ija->ij", d, gwt) / rs**4, 0.0)
+    S = np.einsum("ij,ijm,ijl->iml", omega, s, s)
+    T = np.einsum("ij,ijm,ija->ima", omega, s, d)
+    M = S - np.einsum("ima,ila->iml", T, G)
+    dphi = (phi[None, :, :] - phi[:, None, :]) * mask[..., None]  # phi_ij
+    g1 = np.einsum("j,ijk,ija->iak", V, dphi, gwt)
+    e = dphi - np.einsum("ija,iak->ijk", d, g1) * mask[..., None]
+    y = 2.0 * np.einsum("ij,ijk,ijm->imk", omega, e, s)
+    xs = np.linalg.solve(M, y)
+    g2 = g1 - 0.5 * np.einsum("ima,imk->iak", G, xs)
+    c = trace_selector(dim)
+    lap_sum = 2.0 * np.einsum(
+        "j,ijk,ij->ik", V, dphi, np.where(mask, np.einsum("ija,ija->ij", d, gw) / rs**2, 0.0)
+    )
+    return dict(
+        A=A, L=L, G=G, T=T, M=M, g1=g1, y=y, x=xs, g2=g2,
+        lap=np.einsum("m,imk->ik", c, xs), lap_ni=np.einsum("m,imk->ik", c, y), lap_sum=lap_sum,
+    )
+
+
+@lru_cache(maxsize=64)
+def _lattice_moment_matrix(dim: int, kernel: str, h_over_dx: float) -> np.ndarray:
+    ker = make_kernel(kernel, dim)
+    m = int(np.ceil(ker.support_factor * h_over_dx)) + 1
+    axis = np.arange(-m, m + 1, dtype=np.float64)
+    grids = np.meshgrid(*([axis] * dim), indexing="ij")
+    pts = np.stack([g.ravel() for g in grids], axis=1)  # dx = 1, centre at index len//2
+    centre = len(pts) // 2
+    # only the centre row is needed: restrict to centre + its neighbours
+    rc = ker.support_radius(h_over_dx)
+    near = np.flatnonzero(np.linalg.norm(pts - pts[centre], axis=1) < 2 * rc + 1e-9)
+    sub = pts[near]
+    res = reference_operators(
+        sub, np.zeros(len(sub)), np.ones(len(sub)), h_over_dx, Domain.from_box(dim, None), kernel
+    )
+    return res["M"][int(np.flatnonzero(near == centre)[0])]
+
+
+def lattice_moment_matrix(dim: int, kernel: str, h_over_dx: float) -> np.ndarray:
+    """``H0``: M (3.3) at an interior node of a perfect square/cubic lattice (§6.4).
+
+    M is dimensionless, so it depends on ``h/dx`` and the kernel only. Cached.
+    """
+    return _lattice_moment_matrix(int(dim), str(kernel), round(float(h_over_dx), 12)).copy()
+
+
+def continuum_moment_matrix(dim: int) -> np.ndarray:
+    """Isotropic limit ``M_c,(ab)(ce) = (d_ab d_ce + d_ac d_be + d_ae d_bc) / (d + 2)`` (§1.4),
+    in the (s, x) basis; independent of the kernel (uses ``int w dV = 1``)."""
+    from taichi_sph2.operators.monomials import PAIRS
+
+    pairs = PAIRS[dim]
+    n = n_unknowns(dim)
+    Mc = np.zeros((n, n))
+    for row, (a, b) in enumerate(pairs):
+        for col, (c, e) in enumerate(pairs):
+            val = (a == b) * (c == e) + (a == c) * (b == e) + (a == e) * (b == c)
+            Mc[row, col] = val / (dim + 2.0)
+    return Mc

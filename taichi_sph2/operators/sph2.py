@@ -1,0 +1,252 @@
+"""The SPH(2) operator engine: Taichi kernels for geometry, the regularized solve and fields.
+
+Equations: see :mod:`taichi_sph2.operators` (formulation.md (2.1)-(4.1)). All per-particle
+arrays are passed as ndarray arguments (NumPy arrays or ``ti.ndarray``), so one compiled kernel
+serves every particle count and every arch; ``h`` and the regularizer's parameters are run-time
+arguments, so h/dx and lambda sweeps never recompile. Every sum is a per-particle gather over
+the particle's own neighbour list (no atomics), so results are deterministic.
+
+Array shapes (N particles, cap = neighbour capacity, K fields, d dims, n = d(d+1)/2):
+``L (N,d,d)``, ``gwt (N,cap,d)`` = corrected kernel gradients per pair, ``G, T (N,n,d)``,
+``M, R (N,n,n)``, values ``(N,K)``, ``g1, g2 (N,K,d)``, ``x (N,K,n)``, ``lap* (N,K)``.
+"""
+
+import numpy as np
+import taichi as ti
+
+from taichi_sph2.linalg.dense import gauss_jordan, singular_value_range
+from taichi_sph2.operators import flags as F
+from taichi_sph2.operators.monomials import PAIRS, n_unknowns
+from taichi_sph2.particles.domain import min_image
+
+
+@ti.data_oriented
+class SPH2Engine:
+    """Compiled SPH(2) operators for one dimension and one kernel (regularizer: per call)."""
+
+    def __init__(self, dim: int, kernel):
+        self.dim = dim
+        self.n = n_unknowns(dim)
+        self.kernel = kernel
+        self.pairs = PAIRS[dim]
+
+    # -- helpers ---------------------------------------------------------------------------
+    @ti.func
+    def _vec(self, arr: ti.template(), i):
+        return ti.Vector([arr[i, a] for a in ti.static(range(self.dim))])
+
+    @ti.func
+    def _rij(self, x: ti.template(), i, j, bx):
+        """``r_ij = r_j - r_i`` (minimum image)."""
+        return min_image(self._vec(x, j) - self._vec(x, i), bx)
+
+    @ti.func
+    def _s(self, r):
+        """Quadratic monomials s(r), formulation §0."""
+        return ti.Vector([r[ti.static(a)] * r[ti.static(b)] for a, b in ti.static(self.pairs)])
+
+    @ti.func
+    def _c(self):
+        return ti.Vector([1.0 if a == b else 0.0 for a, b in ti.static(self.pairs)])
+
+    @ti.func
+    def _box(self, box: ti.template()):
+        return ti.Vector([box[a] for a in ti.static(range(self.dim))])
+
+    @ti.func
+    def _grad_w(self, r, h):
+        """``grad w_ij = -(dw/dr) r_ij / |r_ij|`` (points from i to j)."""
+        rn = r.norm()
+        return -self.kernel.dwdr(rn, h) * r / rn
+
+    # -- layout (once per particle configuration) -----------------------------------------
+    @ti.kernel
+    def geometry(
+        self,
+        x: ti.types.ndarray(),
+        V: ti.types.ndarray(),
+        nbr: ti.types.ndarray(),
+        count: ti.types.ndarray(),
+        box: ti.types.ndarray(),
+        h: ti.f64,
+        L_out: ti.types.ndarray(),
+        gwt_out: ti.types.ndarray(),
+        G_out: ti.types.ndarray(),
+        T_out: ti.types.ndarray(),
+        M_out: ti.types.ndarray(),
+        condA_out: ti.types.ndarray(),
+        flags_out: ti.types.ndarray(),
+    ):
+        d = ti.static(self.dim)
+        n = ti.static(self.n)
+        bx = self._box(box)
+        for i in range(x.shape[0]):
+            cnt = ti.min(count[i], nbr.shape[1])
+            flag = 0
+            if cnt < n:
+                flag |= F.FEW_NEIGHBORS
+            # (2.1) A_i = sum_j V_j grad w_ij (x) r_ij
+            A = ti.Matrix.zero(ti.f64, d, d)
+            for k in range(cnt):
+                j = nbr[i, k]
+                r = self._rij(x, i, j, bx)
+                A += V[j] * self._grad_w(r, h).outer_product(r)
+            L, rel = gauss_jordan(A, ti.Matrix.identity(ti.f64, d))
+            if not (rel > F.SINGULAR_TOL):
+                L = ti.Matrix.identity(ti.f64, d)  # fallback: uncorrected gradient
+                flag |= F.A_SINGULAR
+            smin, smax = singular_value_range(A)
+            condA_out[i] = smax / smin if smin > 0.0 else ti.math.inf
+            # (2.3), (3.2), (3.3): G_i, omega_ij, S_i, T_i; M_i = S_i - T_i G_i^T
+            G = ti.Matrix.zero(ti.f64, n, d)
+            S = ti.Matrix.zero(ti.f64, n, n)
+            T = ti.Matrix.zero(ti.f64, n, d)
+            for k in range(cnt):
+                j = nbr[i, k]
+                r = self._rij(x, i, j, bx)
+                gwt = L @ self._grad_w(r, h)
+                for a in ti.static(range(d)):
+                    gwt_out[i, k, a] = gwt[a]
+                s = self._s(r)
+                G += V[j] * s.outer_product(gwt)
+                omega = V[j] * r.dot(gwt) / r.norm_sqr() ** 2
+                S += omega * s.outer_product(s)
+                T += omega * s.outer_product(r)
+            M = S - T @ G.transpose()
+            for a, b in ti.static(ti.ndrange(d, d)):
+                L_out[i, a, b] = L[a, b]
+            for m in ti.static(range(n)):
+                for a in ti.static(range(d)):
+                    G_out[i, m, a] = G[m, a]
+                    T_out[i, m, a] = T[m, a]
+                for l in ti.static(range(n)):
+                    M_out[i, m, l] = M[m, l]
+            flags_out[i] = flag
+
+    @ti.func
+    def _mat(self, arr: ti.template(), i, rows: ti.template(), cols: ti.template()):
+        return ti.Matrix([[arr[i, r, c] for c in ti.static(range(cols))] for r in ti.static(range(rows))])
+
+    @ti.func
+    def _mat2(self, arr: ti.template(), rows: ti.template(), cols: ti.template()):
+        return ti.Matrix([[arr[r, c] for c in ti.static(range(cols))] for r in ti.static(range(rows))])
+
+    @ti.kernel
+    def solve_operator(
+        self,
+        reg: ti.template(),
+        p: ti.types.ndarray(),
+        M_in: ti.types.ndarray(),
+        H0_in: ti.types.ndarray(),
+        H0inv_in: ti.types.ndarray(),
+        R_out: ti.types.ndarray(),
+        lam_out: ti.types.ndarray(),
+        dH_out: ti.types.ndarray(),
+        cond_out: ti.types.ndarray(),
+        smin_out: ti.types.ndarray(),
+        flags_out: ti.types.ndarray(),
+    ):
+        """``R_i`` from the regularizer policy, plus ``lam_i``, ``||M_i - H0||_F``, kappa(M_i)."""
+        n = ti.static(self.n)
+        H0 = self._mat2(H0_in, n, n)
+        H0inv = self._mat2(H0inv_in, n, n)
+        for i in range(M_in.shape[0]):
+            M = self._mat(M_in, i, n, n)
+            R, lam, singular = reg.operator(M, H0, H0inv, p)
+            if singular != 0:
+                flags_out[i] |= F.M_SINGULAR
+            for m in ti.static(range(n)):
+                for l in ti.static(range(n)):
+                    R_out[i, m, l] = R[m, l]
+            lam_out[i] = lam
+            dH_out[i] = (M - H0).norm()
+            smin, smax = singular_value_range(M)
+            smin_out[i] = smin
+            cond_out[i] = smax / smin if smin > 0.0 else ti.math.inf
+
+    # -- fields (per layout, any number of fields) ------------------------------------------
+    @ti.kernel
+    def fields(
+        self,
+        x: ti.types.ndarray(),
+        V: ti.types.ndarray(),
+        nbr: ti.types.ndarray(),
+        count: ti.types.ndarray(),
+        box: ti.types.ndarray(),
+        h: ti.f64,
+        gwt_in: ti.types.ndarray(),
+        G_in: ti.types.ndarray(),
+        R_in: ti.types.ndarray(),
+        b_in: ti.types.ndarray(),
+        phi: ti.types.ndarray(),
+        g1_out: ti.types.ndarray(),
+        y_out: ti.types.ndarray(),
+        x_out: ti.types.ndarray(),
+        g2_out: ti.types.ndarray(),
+        lap_out: ti.types.ndarray(),
+        ni_out: ti.types.ndarray(),
+        sum_out: ti.types.ndarray(),
+    ):
+        """Per field: (2.2) g1, (3.2) y, x = R y + b, (4.1) g2, lap = c.x, NI = c.y, SUM."""
+        d = ti.static(self.dim)
+        n = ti.static(self.n)
+        bx = self._box(box)
+        c = self._c()
+        for i in range(x.shape[0]):
+            cnt = ti.min(count[i], nbr.shape[1])
+            G = self._mat(G_in, i, n, d)
+            R = self._mat(R_in, i, n, n)
+            for f in range(phi.shape[1]):
+                g1 = ti.Vector.zero(ti.f64, d)
+                lap_sum = 0.0
+                for k in range(cnt):
+                    j = nbr[i, k]
+                    dphi = phi[j, f] - phi[i, f]
+                    g1 += V[j] * dphi * self._vec3(gwt_in, i, k)
+                    r = self._rij(x, i, j, bx)
+                    # classical SUM Laplacian (uncorrected grad w), formulation §3.5
+                    lap_sum += 2.0 * V[j] * dphi * r.dot(self._grad_w(r, h)) / r.norm_sqr()
+                y = ti.Vector.zero(ti.f64, n)
+                for k in range(cnt):
+                    j = nbr[i, k]
+                    r = self._rij(x, i, j, bx)
+                    gwt = self._vec3(gwt_in, i, k)
+                    omega = V[j] * r.dot(gwt) / r.norm_sqr() ** 2
+                    e = phi[j, f] - phi[i, f] - r.dot(g1)
+                    y += 2.0 * omega * e * self._s(r)
+                b = ti.Vector([b_in[i, f, m] for m in ti.static(range(n))])
+                xs = R @ y + b
+                g2 = g1 - 0.5 * (G.transpose() @ xs)
+                for a in ti.static(range(d)):
+                    g1_out[i, f, a] = g1[a]
+                    g2_out[i, f, a] = g2[a]
+                for m in ti.static(range(n)):
+                    y_out[i, f, m] = y[m]
+                    x_out[i, f, m] = xs[m]
+                lap_out[i, f] = c.dot(xs)
+                ni_out[i, f] = c.dot(y)
+                sum_out[i, f] = lap_sum
+
+    @ti.func
+    def _vec3(self, arr: ti.template(), i, k):
+        return ti.Vector([arr[i, k, a] for a in ti.static(range(self.dim))])
+
+
+def allocate_layout(N: int, cap: int, dim: int) -> dict[str, np.ndarray]:
+    """NumPy buffers for one layout (geometry + solve operator outputs)."""
+    n = n_unknowns(dim)
+    z = np.zeros
+    return dict(
+        L=z((N, dim, dim)), gwt=z((N, cap, dim)), G=z((N, n, dim)), T=z((N, n, dim)),
+        M=z((N, n, n)), condA=z(N), flags=z(N, dtype=np.int32), R=z((N, n, n)), lam=z(N),
+        dH=z(N), cond=z(N), sigma_min=z(N),
+    )
+
+
+def allocate_fields(N: int, K: int, dim: int) -> dict[str, np.ndarray]:
+    n = n_unknowns(dim)
+    z = np.zeros
+    return dict(
+        g1=z((N, K, dim)), y=z((N, K, n)), x=z((N, K, n)), g2=z((N, K, dim)), lap=z((N, K)),
+        lap_ni=z((N, K)), lap_sum=z((N, K)),
+    )

@@ -1,0 +1,1 @@
+"""Particles: the domain (open/periodic box), initial layouts, and neighbour search."""
