@@ -1,0 +1,163 @@
+"""SPH(2) operators: polynomial exactness, the NumPy oracle, lattice H0, API errors."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import taichi_sph2
+from taichi_sph2.operators.reference import (
+    continuum_moment_matrix,
+    lattice_moment_matrix,
+    reference_operators,
+)
+from taichi_sph2.particles.domain import Domain
+from taichi_sph2.particles.lattice import perturbed_lattice
+from tolerances import EXACT_REL, REFERENCE_REL, TABLE_ABS
+
+
+def _quadratic(dim, rng):
+    Q = rng.normal(size=(dim, dim))
+    Q = Q + Q.T
+    b = rng.normal(size=dim)
+    return Q, b, rng.normal()
+
+
+def _layout(dim, eps, seed):
+    n = 16 if dim == 2 else 10
+    dx = 1.0 / n
+    return perturbed_lattice([n] * dim, dx, eps, seed=seed), dx
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("eps", [0.0, 0.3, 0.5])
+def test_open_layout_exact_for_linear_and_quadratic(dim, eps, rng):
+    """Interior particles: <grad>(1) exact for linear; Hessian, <grad>(2), Laplacian exact for
+    quadratics, on random disorder up to 0.5 dx (formulation §3.3)."""
+    x, dx = _layout(dim, eps, seed=int(rng.integers(1 << 30)))
+    Q, b, c0 = _quadratic(dim, rng)
+    lin = x @ b + c0
+    quad = 0.5 * np.einsum("ia,ab,ib->i", x, Q, x) + lin
+    h = 1.2 * dx
+    res = taichi_sph2.evaluate_operators(x, np.stack([lin, quad], 1), np.full(len(x), dx**dim), h)
+    inner = np.all((x > 2 * h + dx) & (x < 1 - 2 * h - dx), axis=1)
+    assert inner.sum() >= 8
+    scale_g = np.abs(x[inner] @ Q + b).max()
+    assert np.abs(res.gradient1[inner, :, 0] - b).max() < EXACT_REL * np.abs(b).max()
+    assert np.abs(res.hessian[inner, :, :, 0]).max() < EXACT_REL * np.abs(Q).max()
+    assert np.abs(res.hessian[inner, :, :, 1] - Q).max() < EXACT_REL * np.abs(Q).max()
+    g_exact = x[inner] @ Q + b
+    assert np.abs(res.gradient2[inner, :, 1] - g_exact).max() < EXACT_REL * scale_g
+    assert np.abs(res.laplacian[inner, 1] - np.trace(Q)).max() < EXACT_REL * np.abs(Q).max()
+    assert not np.any(res.flags[inner])
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_periodic_layout_exact_across_the_seam(dim, rng):
+    """A quadratic in the minimum-image coordinate about a point near the box corner: the
+    neighbourhoods of the tested particles straddle the periodic seam."""
+    x, dx = _layout(dim, 0.4, seed=int(rng.integers(1 << 30)))
+    dom = Domain.from_box(dim, [1.0] * dim)
+    x = dom.wrap(x)
+    centre = np.full(dim, 0.5 * dx)
+    z = dom.min_image_np(x - centre)
+    Q, b, c0 = _quadratic(dim, rng)
+    phi = 0.5 * np.einsum("ia,ab,ib->i", z, Q, z) + z @ b + c0
+    h = 1.2 * dx
+    res = taichi_sph2.evaluate_operators(x, phi, np.full(len(x), dx**dim), h, box=[1.0] * dim)
+    near = np.linalg.norm(z, axis=1) < 0.5 - 2 * h - dx  # field continuous over their support
+    crosses = near & np.any(np.abs(x - 0.0) < 2 * h, axis=1)
+    assert crosses.sum() > 0
+    assert np.abs(res.hessian[near] - Q).max() < EXACT_REL * np.abs(Q).max()
+    assert np.abs(res.gradient2[near] - (z[near] @ Q + b)).max() < EXACT_REL * 10
+
+
+@pytest.mark.parametrize("dim,box", [(2, None), (2, [1.0, 1.0]), (3, [1.0, 1.0, 1.0])])
+def test_engine_matches_numpy_reference(dim, box, rng):
+    x, dx = _layout(dim, 0.3, seed=int(rng.integers(1 << 30)))
+    dom = Domain.from_box(dim, box)
+    x = dom.wrap(x)
+    phi = np.stack([np.sin(3 * x[:, 0]) * np.cos(2 * x[:, 1]), x[:, 0] ** 3], axis=1)
+    V = np.full(len(x), dx**dim) * (1 + 0.1 * rng.uniform(-1, 1, len(x)))
+    h = 1.3 * dx
+    res = taichi_sph2.evaluate_operators(x, phi, V, h, box=box)
+    ref = reference_operators(x, phi, V, h, dom)
+    keep = res.flags == 0
+    assert keep.mean() > 0.5
+    for ours, theirs in [
+        (res.M, ref["M"]), (res.gradient1, ref["g1"]), (res.x, ref["x"]),
+        (res.gradient2, ref["g2"]), (res.laplacian, ref["lap"]),
+        (res.laplacian_ni, ref["lap_ni"]), (res.laplacian_sum, ref["lap_sum"]),
+    ]:
+        err = np.abs(ours[keep] - theirs[keep]).max()
+        assert err < REFERENCE_REL * np.abs(theirs[keep]).max() * max(1.0, res.cond[keep].max())
+
+
+def test_lattice_moment_matrix_matches_tabulated_values():
+    """formulation.md §1.4 (independently derived table) and the continuum limit."""
+    M0 = lattice_moment_matrix(2, "wendland_c2", 1.2)
+    assert abs(M0[0, 0] - 0.8040) < TABLE_ABS and abs(M0[0, 1] - 0.1960) < TABLE_ABS
+    assert abs(M0[2, 2] - 0.1960) < TABLE_ABS and abs(np.linalg.cond(M0) - 5.10) < 5e-3
+    M3 = lattice_moment_matrix(3, "wendland_c2", 1.2)
+    assert abs(M3[0, 0] - 0.6624) < TABLE_ABS and abs(M3[3, 3] - 0.1688) < TABLE_ABS
+    assert abs(np.linalg.cond(M3) - 5.92) < 5e-3
+    assert np.allclose(np.sort(np.linalg.eigvals(continuum_moment_matrix(2)).real), [0.25, 0.5, 1])
+    assert np.allclose(
+        np.sort(np.linalg.eigvals(continuum_moment_matrix(3)).real), [0.2] * 3 + [0.4] * 2 + [1]
+    )
+
+
+def test_perfect_lattice_has_lattice_operator_everywhere():
+    x, dx = _layout(2, 0.0, seed=0)
+    res = taichi_sph2.evaluate_operators(x, x[:, 0], np.full(len(x), dx**2), 1.2 * dx, box=[1, 1])
+    assert np.abs(res.M - res.H0).max() < 1e-12
+    assert np.abs(res.dH).max() < 1e-12
+
+
+def test_second_call_with_other_sizes_and_divergence(rng):
+    for n in (10, 17):
+        dx = 1.0 / n
+        x = perturbed_lattice([n, n], dx, 0.2, seed=n)
+        u = np.stack([x[:, 0] ** 2 - x[:, 1], 3 * x[:, 0] * x[:, 1]], axis=1)
+        res = taichi_sph2.evaluate_operators(x, u, np.full(n * n, dx * dx), 1.2 * dx)
+        inner = np.all((x > 3.5 * dx) & (x < 1 - 3.5 * dx), axis=1)
+        assert res.gradient2.shape == (n * n, 2, 2)
+        assert np.abs(res.divergence[inner] - 5 * x[inner, 0]).max() < 1e-9
+
+
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        (dict(positions=np.zeros((4, 4))), "d = 2 or 3"),
+        (dict(values=np.zeros(5)), "values must have shape"),
+        (dict(volumes=np.ones(3)), "volumes must have shape"),
+        (dict(volumes=-np.ones(4)), "volumes must be positive"),
+        (dict(h=0.0), "h must be a positive"),
+        (dict(h=float("nan")), "h must be a positive"),
+        (dict(positions=np.full((4, 2), np.nan)), "positions contain NaN"),
+        (dict(values=np.array([0, 1, np.inf, 0.0])), "values contain NaN"),
+        (dict(box=[1.0]), "box has 1 entries"),
+        (dict(box=[1.0, -2.0]), "box\\[1\\]"),
+        (dict(kernel="gauss"), "kernel='gauss' is not one of"),
+        (dict(regularizer="magic"), "regularizer='magic' is not one of"),
+    ],
+)
+def test_bad_input_raises_value_error(kwargs, match):
+    args = dict(positions=np.random.default_rng(0).uniform(size=(4, 2)), values=np.zeros(4),
+                volumes=np.ones(4), h=0.3)
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=match):
+        taichi_sph2.evaluate_operators(
+            args.pop("positions"), args.pop("values"), args.pop("volumes"), args.pop("h"), **args
+        )
+
+
+def test_import_does_not_initialise_taichi():
+    code = (
+        "import sys, taichi_sph2\n"
+        "from taichi_sph2 import runtime\n"
+        "assert not runtime.is_initialized()\n"
+        "assert 'taichi' not in sys.modules, 'importing taichi_sph2 imported taichi'\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)

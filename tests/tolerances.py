@@ -1,0 +1,24 @@
+"""Every numerical tolerance of the test suite, with the reason for its value."""
+
+#: Polynomial exactness in f64 (issue #2: <= 1e-10 relative). Round-off of the moment solves
+#: grows like kappa(M) * eps; kappa stays below ~1e3 on the tested layouts (eps = 2.2e-16).
+EXACT_REL = 1e-10
+
+#: Taichi engine vs the NumPy reference on the same layout: both are f64 with different
+#: summation orders and solvers, so they agree to kappa(M) * N_neighbours * eps ~ 1e-11.
+REFERENCE_REL = 1e-9
+
+#: Convergence-order slack: observed orders from three resolutions of one seeded layout
+#: scatter by about +-0.15 around the asymptotic rate (formulation.md §9.2 table).
+SLOPE_TOL = 0.25
+
+#: Kernel normalisation and gradient moments by lattice quadrature (h/dx = 4 and 8): the midpoint rule on a smooth
+#: compactly supported kernel is accurate to ~1e-6; 1e-4 leaves margin without hiding a wrong
+#: constant (a wrong normalisation is off by >= 1e-2).
+QUADRATURE_REL = 1e-4
+
+#: Dense solves vs NumPy on well-conditioned random 6x6 systems (kappa < 1e3).
+LINALG_REL = 1e-11
+
+#: Lattice moment matrix H0 entries as tabulated to 4 digits in formulation.md §1.4.
+TABLE_ABS = 6e-5
