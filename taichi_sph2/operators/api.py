@@ -29,7 +29,7 @@ class OperatorResult:
     ``gradient1`` (N, d[, K]) = <grad>(1); ``gradient2`` = <grad>(2); ``hessian`` (N, d, d[, K]);
     ``laplacian`` (N[, K]) = c . x (full inverse / regularized); ``laplacian_ni`` (trace of y,
     the "no inverse" baseline) and ``laplacian_sum`` (classical kernel-sum Laplacian);
-    ``x`` (N, n[, K]) the raw unknowns; ``cond`` (N,) kappa(M_i); ``sigma_min`` (N,);
+    ``x`` (N, n[, K]) the raw unknowns and ``y`` the right-hand sides (3.2); ``cond`` (N,) kappa(M_i); ``sigma_min`` (N,);
     ``lam`` (N,) the lambda used; ``dH`` (N,) ``||M_i - H0||_F``; ``flags`` (N,) bit field
     (:mod:`taichi_sph2.operators.flags`); ``n_neighbors`` (N,); ``M`` (N, n, n).
     """
@@ -41,6 +41,7 @@ class OperatorResult:
     laplacian_ni: np.ndarray
     laplacian_sum: np.ndarray
     x: np.ndarray
+    y: np.ndarray
     cond: np.ndarray
     sigma_min: np.ndarray
     cond_A: np.ndarray
@@ -118,6 +119,9 @@ def evaluate_operators(
     regularizer_options: dict | None = None,
     neighbor_capacity: int | None = None,
     dx: float | None = None,
+    lam_A: float = 0.0,
+    state: dict | None = None,
+    particle_ids=None,
 ) -> OperatorResult:
     """Evaluate the SPH(2) operators for one layout and one or more fields.
 
@@ -130,58 +134,114 @@ def evaluate_operators(
     box : None (open space) or a per-axis sequence of periodic lengths (None entries: open axis).
         Positions outside ``[0, L)`` on a periodic axis are wrapped (documented handling).
     kernel : one of :data:`taichi_sph2.kernels.KERNELS`.
-    regularizer, regularizer_options : name and options, as in the Hydra group ``regularizer/``.
+    regularizer, regularizer_options : name and options, as in the Hydra group ``regularizer/``
+        (:data:`taichi_sph2.regularizers.REGULARIZERS`).
     neighbor_capacity : initial list capacity (default 64 in 2D, 192 in 3D); grown on overflow.
     dx : lattice spacing for the lattice operator ``H0`` (default ``mean(V)^(1/d)``).
+    lam_A : ridge on the first-derivative matrix, ``L = (A^T A + lam_A I)^-1 A^T``
+        (formulation §6.5.4); 0 (default) is the exact inverse.
+    state, particle_ids : for stateful regularizers (``kalman``): pass ``res.state`` of the
+        previous call to continue the filter; with ``particle_ids`` (N,) the state follows the
+        particles' identities through any reordering. ``res.state`` is the new state.
     """
-    from taichi_sph2.operators.reference import lattice_moment_matrix
+    from taichi_sph2.operators.reference import continuum_moment_matrix, lattice_moment_matrix
     from taichi_sph2.regularizers import make_regularizer
 
     x, v, V, h = _validate(positions, values, volumes, h)
     N, dim = x.shape
+    if not (np.isfinite(lam_A) and lam_A >= 0.0):
+        raise ValueError(f"lam_A={lam_A} must be a finite number >= 0")
     domain = Domain.from_box(dim, box)
     x = domain.wrap(x)
     phi = v[:, None] if v.ndim == 1 else v
     K = phi.shape[1]
+    ids = np.arange(N) if particle_ids is None else np.asarray(particle_ids)
+    if ids.shape != (N,) or len(np.unique(ids)) != N:
+        raise ValueError(f"particle_ids must be {N} distinct labels")
     runtime.ensure_initialized()
     engine, cells = _engine(dim, kernel)
     reg = make_regularizer(regularizer, dim, **dict(regularizer_options or {}))
     dx = float(np.mean(V) ** (1.0 / dim)) if dx is None else float(dx)
     if not (np.isfinite(dx) and dx > 0):
         raise ValueError(f"dx must be a positive finite number, got {dx!r}")
-    H0 = lattice_moment_matrix(dim, kernel, h / dx)
+    if getattr(reg, "h0", "lattice") == "continuum":
+        H0 = continuum_moment_matrix(dim)
+    else:
+        H0 = lattice_moment_matrix(dim, kernel, h / dx)
     H0inv = np.linalg.inv(H0)
+    if hasattr(reg, "kappa_h0"):
+        reg.kappa_h0 = float(np.linalg.cond(H0))
+    mean_prev, P_prev = _match_state(state, ids, N, K, dim) if reg.affine else (None, None)
+    if reg.affine:
+        reg.initialising = mean_prev is None
 
     cap = int(neighbor_capacity or DEFAULT_CAPACITY[dim])
     nl = cells.build(x, engine.kernel.support_radius(h), domain, cap, on_overflow="grow")
-    out = _evaluate_layout(engine, reg, x, V, h, domain, nl, H0, H0inv, phi)
-    return _result(out, nl, H0, dim, v.ndim == 1)
+    lay = _layout(engine, reg, x, V, h, lam_A, domain, nl, H0, H0inv, P_prev)
+    b = None
+    if reg.affine and mean_prev is not None:
+        b = reg.offset(lay["R"], lay["M"], mean_prev)
+    flds = _fields(engine, x, V, h, domain, nl, lay, phi, b)
+    out = {**lay, **flds}
+    res = _result(out, nl, H0, dim, v.ndim == 1)
+    if reg.affine:
+        res.state = {"mean": out["x"].copy(), "P": lay["aux_out"].copy(), "ids": ids.copy()}
+    return res
 
 
-def _evaluate_layout(engine, reg, x, V, h, domain, nl, H0, H0inv, phi, b=None):
-    from taichi_sph2.operators.sph2 import allocate_fields, allocate_layout
+def _match_state(state, ids, N, K, dim):
+    if state is None:
+        return None, None
+    n = n_unknowns(dim)
+    try:
+        old_ids = np.asarray(state["ids"])
+        mean, P = np.asarray(state["mean"]), np.asarray(state["P"])
+    except (KeyError, TypeError) as exc:
+        raise ValueError("state must be the dict returned as res.state (ids, mean, P)") from exc
+    if mean.shape[1:] != (K, n) or P.shape[1:] != (n, n):
+        raise ValueError(f"state holds {mean.shape[1]} fields of dim {dim}; got K={K}")
+    row = {int(k): r for r, k in enumerate(old_ids)}
+    try:
+        take = np.array([row[int(k)] for k in ids])
+    except KeyError as exc:
+        raise ValueError(f"particle id {exc.args[0]} has no state") from exc
+    return mean[take], P[take]
+
+
+def _layout(engine, reg, x, V, h, lam_A, domain, nl, H0, H0inv, P_prev=None):
+    from taichi_sph2.operators.sph2 import allocate_layout
 
     N, dim = x.shape
-    K = phi.shape[1]
+    n = n_unknowns(dim)
     lay = allocate_layout(N, nl.capacity, dim)
     box = domain.box_array()
     engine.geometry(
-        x, V, nl.nbr, nl.count, box, h, lay["L"], lay["gwt"], lay["G"], lay["T"], lay["M"],
-        lay["condA"], lay["flags"],
+        x, V, nl.nbr, nl.count, box, h, float(lam_A), lay["L"], lay["gwt"], lay["G"], lay["T"],
+        lay["M"], lay["condA"], lay["flags"],
     )
+    aux_in = np.zeros((N, n, n)) if P_prev is None else np.ascontiguousarray(P_prev)
+    lay["aux_out"] = np.zeros((N, n, n))
     engine.solve_operator(
         compiled_regularizer(reg), np.ascontiguousarray(reg.params(), dtype=np.float64),
         lay["M"], H0, H0inv, lay["R"], lay["lam"], lay["dH"], lay["cond"], lay["sigma_min"],
-        lay["flags"],
+        lay["flags"], aux_in, lay["aux_out"],
     )
+    return lay
+
+
+def _fields(engine, x, V, h, domain, nl, lay, phi, b=None):
+    from taichi_sph2.operators.sph2 import allocate_fields
+
+    N, dim = x.shape
+    K = phi.shape[1]
     flds = allocate_fields(N, K, dim)
-    b = np.zeros((N, K, n_unknowns(dim))) if b is None else b
+    b = np.zeros((N, K, n_unknowns(dim))) if b is None else np.ascontiguousarray(b)
     engine.fields(
-        x, V, nl.nbr, nl.count, box, h, lay["gwt"], lay["G"], lay["R"], b,
+        x, V, nl.nbr, nl.count, domain.box_array(), h, lay["gwt"], lay["G"], lay["R"], b,
         np.ascontiguousarray(phi), flds["g1"], flds["y"], flds["x"], flds["g2"], flds["lap"],
         flds["lap_ni"], flds["lap_sum"],
     )
-    return {**lay, **flds}
+    return flds
 
 
 def _result(out, nl, H0, dim, squeeze):
@@ -191,14 +251,15 @@ def _result(out, nl, H0, dim, squeeze):
     g1 = fields_last(out["g1"])
     g2 = fields_last(out["g2"])
     xs = fields_last(out["x"])
+    ys = fields_last(out["y"])
     hess = np.moveaxis(x_to_hessian(out["x"], dim), 1, -1)
     lap, ni, sm = out["lap"], out["lap_ni"], out["lap_sum"]
     if squeeze:
-        g1, g2, xs, hess = g1[..., 0], g2[..., 0], xs[..., 0], hess[..., 0]
+        g1, g2, xs, ys, hess = g1[..., 0], g2[..., 0], xs[..., 0], ys[..., 0], hess[..., 0]
         lap, ni, sm = lap[:, 0], ni[:, 0], sm[:, 0]
     return OperatorResult(
         gradient1=g1, gradient2=g2, hessian=hess, laplacian=lap, laplacian_ni=ni,
-        laplacian_sum=sm, x=xs, cond=out["cond"], sigma_min=out["sigma_min"],
+        laplacian_sum=sm, x=xs, y=ys, cond=out["cond"], sigma_min=out["sigma_min"],
         cond_A=out["condA"], lam=out["lam"], dH=out["dH"], flags=out["flags"],
         n_neighbors=nl.count.copy(), M=out["M"], H0=H0, neighbor_capacity=nl.capacity,
     )

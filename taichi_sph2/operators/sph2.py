@@ -69,6 +69,7 @@ class SPH2Engine:
         count: ti.types.ndarray(),
         box: ti.types.ndarray(),
         h: ti.f64,
+        lam_A: ti.f64,
         L_out: ti.types.ndarray(),
         gwt_out: ti.types.ndarray(),
         G_out: ti.types.ndarray(),
@@ -91,7 +92,14 @@ class SPH2Engine:
                 j = nbr[i, k]
                 r = self._rij(x, i, j, bx)
                 A += V[j] * self._grad_w(r, h).outer_product(r)
-            L, rel = gauss_jordan(A, ti.Matrix.identity(ti.f64, d))
+            L = ti.Matrix.zero(ti.f64, d, d)
+            rel = 0.0
+            if lam_A > 0.0:  # optional ridge on A (formulation §6.5.4): (A^T A + lam_A I)^-1 A^T
+                L, rel = gauss_jordan(
+                    A.transpose() @ A + lam_A * ti.Matrix.identity(ti.f64, d), A.transpose()
+                )
+            else:
+                L, rel = gauss_jordan(A, ti.Matrix.identity(ti.f64, d))
             if not (rel > F.SINGULAR_TOL):
                 L = ti.Matrix.identity(ti.f64, d)  # fallback: uncorrected gradient
                 flag |= F.A_SINGULAR
@@ -145,6 +153,8 @@ class SPH2Engine:
         cond_out: ti.types.ndarray(),
         smin_out: ti.types.ndarray(),
         flags_out: ti.types.ndarray(),
+        aux_in: ti.types.ndarray(),
+        aux_out: ti.types.ndarray(),
     ):
         """``R_i`` from the regularizer policy, plus ``lam_i``, ``||M_i - H0||_F``, kappa(M_i)."""
         n = ti.static(self.n)
@@ -152,7 +162,7 @@ class SPH2Engine:
         H0inv = self._mat2(H0inv_in, n, n)
         for i in range(M_in.shape[0]):
             M = self._mat(M_in, i, n, n)
-            R, lam, singular = reg.operator(M, H0, H0inv, p)
+            R, lam, singular = reg.operator(i, M, H0, H0inv, p, aux_in, aux_out)
             if singular != 0:
                 flags_out[i] |= F.M_SINGULAR
             for m in ti.static(range(n)):

@@ -7,7 +7,15 @@ sharing the layout. Its numeric parameters (lambda, kappa_lambda, ...) are retur
 :meth:`Regularizer.params` and travel to the kernel as an ndarray argument, so sweeping them
 never recompiles; only its *structure* (form, prior, Gamma) is compile-time.
 
-Subclasses implement ``@ti.func operator(self, M, H0, H0inv, p) -> (R, lam, singular)``.
+Subclasses implement ``@ti.func operator(self, i, M, H0, H0inv, p, aux_in, aux_out) ->
+(R, lam, singular)``; ``aux_in``/``aux_out`` are per-particle (N, n, n) state arrays that only
+stateful policies (Kalman) read or write.
+
+Shared options (their Hydra keys are the same):
+
+* ``gamma``: ``identity`` or ``frobenius`` (``Gamma_F = diag(1, 1, 1/2)``, rotation-consistent
+  prior for the factor-2 mixed unknowns, formulation §6.5.3);
+* ``prior``: ``zero`` (x_bar = 0, the paper) or ``operator`` (x_bar = H0^-1 y, §6.5.1 fix R3).
 """
 
 import numpy as np
@@ -43,6 +51,53 @@ class Regularizer:
         R, rel = gauss_jordan(A, ti.Matrix.identity(ti.f64, A.n))
         singular = 0
         if not (rel > SINGULAR_TOL):  # also catches NaN
+            R = H0inv
+            singular = 1
+        return R, singular
+
+
+GAMMAS = ("identity", "frobenius")
+PRIORS = ("zero", "operator")
+
+
+class RidgeFamily(Regularizer):
+    """Shared Tikhonov machinery (formulation (6.1)):
+    ``x = (H^T H + lam Gamma)^-1 (H^T y + lam Gamma x_bar)`` with ``x_bar = P y``, i.e.
+    ``R = (H^T H + lam Gamma)^-1 (H^T + lam Gamma P)``, ``P = 0`` or ``H0^-1``.
+    It is linear in y for both priors (the pressure solve needs that, §5.2)."""
+
+    def __init__(self, dim: int, gamma: str = "identity", prior: str = "zero"):
+        super().__init__(dim)
+        if gamma not in GAMMAS:
+            raise ValueError(f"regularizer.gamma={gamma!r} is not one of {GAMMAS}")
+        if prior not in PRIORS:
+            raise ValueError(f"regularizer.prior={prior!r} is not one of {PRIORS}")
+        self.gamma = gamma
+        self.prior = prior
+        from taichi_sph2.operators.monomials import frobenius_weight
+
+        self.gamma_diag = tuple(
+            float(g) for g in (frobenius_weight(dim) if gamma == "frobenius" else [1.0] * self.n)
+        )
+
+    def static_key(self) -> tuple:
+        return super().static_key() + (self.gamma, self.prior)
+
+    @ti.func
+    def _gamma(self):
+        return ti.Matrix([[self.gamma_diag[r] if r == c else 0.0 for c in ti.static(range(self.n))]
+                          for r in ti.static(range(self.n))])
+
+    @ti.func
+    def tikhonov(self, M, lam, H0inv):
+        Gam = self._gamma()
+        A = M.transpose() @ M + lam * Gam
+        B = M.transpose()
+        if ti.static(self.prior == "operator"):
+            B += lam * Gam @ H0inv
+        R, rel = gauss_jordan(A, B)
+        singular = 0
+        if not (rel > SINGULAR_TOL):
             R = H0inv
             singular = 1
         return R, singular

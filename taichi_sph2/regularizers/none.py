@@ -21,6 +21,6 @@ class NoRegularization(Regularizer):
         check_options(self.name, options, self.option_keys)
 
     @ti.func
-    def operator(self, M, H0, H0inv, p: ti.template()):
+    def operator(self, i, M, H0, H0inv, p: ti.template(), aux_in: ti.template(), aux_out: ti.template()):
         R, singular = self.direct(M, H0inv)
         return R, 0.0, singular

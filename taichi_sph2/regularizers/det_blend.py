@@ -1,0 +1,73 @@
+"""``det_blend``: the SPHinXsys-style determinant blend, towards the lattice operator.
+
+SPHinXsys (``hessian_correction_ck.hpp``) blends ``(M^T M + eps I)^-1 M^T`` with the identity
+using ``w = det^2 / (det^2 + max(alpha - det^2, 0))``. Here (formulation §8.3) the blend goes
+towards ``H0^-1`` instead (since ``H0 != I``) and the determinant is taken relative to the
+lattice, ``det_rel = det(M_i) / det(H0)``, so ``w = 1`` (inactive) on the lattice for any
+``alpha <= 1``:
+
+    R = w (M^T M + eps I)^-1 M^T + (1 - w) H0^-1,   w = det_rel^2 / (det_rel^2 + max(alpha - det_rel^2, 0)).
+
+``lam_i`` reports ``1 - w``. Linear in y.
+"""
+
+import numpy as np
+import taichi as ti
+
+from taichi_sph2.linalg.dense import gauss_jordan
+from taichi_sph2.regularizers.base import Regularizer, check_options
+
+
+@ti.data_oriented
+class DeterminantBlend(Regularizer):
+    name = "det_blend"
+    option_keys = ("alpha", "eps")
+
+    def __init__(self, dim: int, alpha: float = 0.1, eps: float = 1e-12, **extra):
+        check_options(self.name, extra, ())
+        super().__init__(dim)
+        if not (np.isfinite(alpha) and 0.0 <= alpha <= 1.0):
+            raise ValueError(f"regularizer.alpha={alpha} must lie in [0, 1]")
+        if not (np.isfinite(eps) and eps >= 0.0):
+            raise ValueError(f"regularizer.eps={eps} must be >= 0")
+        self.alpha, self.eps = float(alpha), float(eps)
+
+    def params(self) -> np.ndarray:
+        return np.array([self.alpha, self.eps])
+
+    @ti.func
+    def operator(self, i, M, H0, H0inv, p: ti.template(), aux_in: ti.template(), aux_out: ti.template()):
+        det_rel = M.determinant() / H0.determinant() if ti.static(self.n <= 4) else self._det(M) / self._det(H0)
+        d2 = det_rel * det_rel
+        w = d2 / (d2 + ti.max(p[0] - d2, 0.0)) if d2 > 0.0 else 0.0
+        I = ti.Matrix.identity(ti.f64, self.n)
+        Rls, rel = gauss_jordan(M.transpose() @ M + p[1] * I, M.transpose())
+        if not (rel > 0.0):
+            w = 0.0
+            Rls = H0inv
+        return w * Rls + (1.0 - w) * H0inv, 1.0 - w, 0
+
+    @ti.func
+    def _det(self, A):
+        """Determinant by Gaussian elimination with partial pivoting (n > 4)."""
+        B = A * 1.0
+        det = 1.0
+        for k in range(self.n):
+            p = k
+            for r in range(k + 1, self.n):
+                if ti.abs(B[r, k]) > ti.abs(B[p, k]):
+                    p = r
+            if p != k:
+                det = -det
+                for c in range(self.n):
+                    tmp = B[k, c]
+                    B[k, c] = B[p, c]
+                    B[p, c] = tmp
+            piv = B[k, k]
+            det *= piv
+            if piv != 0.0:
+                for r in range(k + 1, self.n):
+                    f = B[r, k] / piv
+                    for c in range(self.n):
+                        B[r, c] -= f * B[k, c]
+        return det

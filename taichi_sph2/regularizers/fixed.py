@@ -1,0 +1,64 @@
+"""``fixed``: ridge with one lambda for every particle (the Matsunaga-Koshizuka-style baseline,
+formulation.md §6.1, §6.6), swept over a log grid.
+
+* ``form = "tikhonov"`` (primary, what the seed's eq. (5) implies):
+  ``x = (H^T H + lam Gamma)^-1 (H^T y + lam Gamma x_bar)``;
+* ``form = "lavrentiev"`` (ablation, the literal "add lambda to the diagonal"):
+  ``x = x_bar + (H + lam I)^-1 (y - H x_bar)``.
+
+``lam`` is a run-time parameter: a lambda sweep reuses one compiled kernel.
+lam -> 0 recovers ``none``; lam -> inf gives x -> x_bar (0 or H0^-1 y).
+"""
+
+import numpy as np
+import taichi as ti
+
+from taichi_sph2.linalg.dense import gauss_jordan
+from taichi_sph2.operators.flags import SINGULAR_TOL
+from taichi_sph2.regularizers.base import RidgeFamily, check_options
+
+FORMS = ("tikhonov", "lavrentiev")
+
+
+@ti.data_oriented
+class FixedRidge(RidgeFamily):
+    name = "fixed"
+    option_keys = ("lam", "form", "gamma", "prior")
+
+    def __init__(self, dim: int, lam: float = 1e-4, form: str = "tikhonov",
+                 gamma: str = "identity", prior: str = "zero", **extra):
+        check_options(self.name, extra, ())
+        super().__init__(dim, gamma=gamma, prior=prior)
+        lam = float(lam)
+        if not (np.isfinite(lam) and lam >= 0.0):
+            raise ValueError(f"regularizer.lam={lam} must be a finite number >= 0")
+        if form not in FORMS:
+            raise ValueError(f"regularizer.form={form!r} is not one of {FORMS}")
+        self.lam = lam
+        self.form = form
+
+    def params(self) -> np.ndarray:
+        return np.array([self.lam])
+
+    def static_key(self) -> tuple:
+        return super().static_key() + (self.form,)
+
+    @ti.func
+    def operator(self, i, M, H0, H0inv, p: ti.template(), aux_in: ti.template(), aux_out: ti.template()):
+        lam = p[0]
+        R = ti.Matrix.zero(ti.f64, self.n, self.n)
+        singular = 0
+        if ti.static(self.form == "tikhonov"):
+            R, singular = self.tikhonov(M, lam, H0inv)
+        else:
+            I = ti.Matrix.identity(ti.f64, self.n)
+            B = I
+            if ti.static(self.prior == "operator"):
+                B = I - M @ H0inv
+            R, rel = gauss_jordan(M + lam * I, B)
+            if ti.static(self.prior == "operator"):
+                R += H0inv
+            if not (rel > SINGULAR_TOL):
+                R = H0inv
+                singular = 1
+        return R, lam, singular

@@ -1,0 +1,112 @@
+"""``kalman``: the seed appendix's local-level state-space model (formulation.md §7).
+
+Per particle (Lagrangian label) and per field: ``x_k = x_{k-1} + w_k``, ``w_k ~ N(0, Q)``;
+``y_k = H_k x_k + eps_k``, ``eps_k ~ N(0, r_k I)``. Covariance-form filter (§7.2):
+
+    P^- = P_{k-1} + Q,   S = H P^- H^T + r_k I,   K = P^- H^T S^-1,
+    x_k = x^- + K (y_k - H x^-) = K y_k + (I - K H) x^-,
+    P_k = (I - K H) P^- (I - K H)^T + r_k K K^T            (Joseph form).
+
+The update is affine in y: the engine's solve operator is ``R_i = K_i`` and the offset is
+``b_ik = (I - K_i H_i) x^-_ik``. P does not depend on the data, so one P per particle serves
+every field; the mean is per field. Initialisation (§7.3): the first call returns the full
+inverse and sets ``P_0 = p0 I``.
+
+Variants (``variant``):
+
+* ``literal`` (the seed): ``Q = alpha^-1 I`` and ``r_k = alpha^-1 ||dH_k||_F^2 / n``. Pitfall
+  §7.4.1: the gain then depends on ``||dH||^2 / n`` only and the filter is nearly memoryless.
+* ``decoupled`` (recommended): ``Q = q dt Gamma_F^-1`` and ``r_k = prior_var ||dH_k||_F^2 / n``,
+  with ``prior_var`` the prior variance of Hessian entries; Q scales with dt.
+
+``r_k`` is floored at ``r_min`` so S stays invertible. ``lam_i`` reports the effective ratio
+``r_k / mean(diag P^-)`` (the lambda = alpha / beta analogue).
+"""
+
+import numpy as np
+import taichi as ti
+
+from taichi_sph2.linalg.dense import gauss_jordan
+from taichi_sph2.operators.flags import SINGULAR_TOL
+from taichi_sph2.regularizers.base import Regularizer, check_options
+
+VARIANTS = ("literal", "decoupled")
+
+
+@ti.data_oriented
+class KalmanHistory(Regularizer):
+    name = "kalman"
+    affine = True
+    option_keys = ("variant", "alpha", "q", "prior_var", "dt", "r_min", "p0")
+
+    def __init__(self, dim: int, variant: str = "decoupled", alpha: float = 1e-2,
+                 q: float = 1.0, prior_var: float = 100.0, dt: float = 1e-3,
+                 r_min: float = 1e-12, p0: float = 1e-6, **extra):
+        check_options(self.name, extra, ())
+        super().__init__(dim)
+        if variant not in VARIANTS:
+            raise ValueError(f"regularizer.variant={variant!r} is not one of {VARIANTS}")
+        vals = dict(alpha=alpha, q=q, prior_var=prior_var, dt=dt, r_min=r_min, p0=p0)
+        for k, v in vals.items():
+            if not (np.isfinite(v) and float(v) > 0.0):
+                raise ValueError(f"regularizer.{k}={v} must be a finite number > 0")
+        self.variant = variant
+        for k, v in vals.items():
+            setattr(self, k, float(v))
+        self.initialising = True  # set by the caller: True for the first step (no state yet)
+
+    def static_key(self) -> tuple:
+        return super().static_key() + (self.variant,)
+
+    def params(self) -> np.ndarray:
+        if self.variant == "literal":
+            q, r_scale = 1.0 / self.alpha, 1.0 / self.alpha
+        else:
+            q, r_scale = self.q * self.dt, self.prior_var
+        return np.array([0.0 if self.initialising else 1.0, q, r_scale, self.r_min, self.p0])
+
+    @ti.func
+    def _q_matrix(self, q):
+        Q = ti.Matrix.identity(ti.f64, self.n) * q
+        if ti.static(self.variant == "decoupled"):  # Gamma_F^-1 = diag(1, 1, 2) in 2D
+            for m in ti.static(range(self.dim, self.n)):
+                Q[m, m] = 2.0 * q
+        return Q
+
+    @ti.func
+    def operator(self, i, M, H0, H0inv, p: ti.template(), aux_in: ti.template(), aux_out: ti.template()):
+        n = ti.static(self.n)
+        I = ti.Matrix.identity(ti.f64, n)
+        R = ti.Matrix.zero(ti.f64, n, n)
+        lam = 0.0
+        singular = 0
+        P = I * p[4]
+        if p[0] == 0.0:  # t = 0: the full inverse
+            R, rel = gauss_jordan(M, I)
+            if not (rel > SINGULAR_TOL):
+                R = H0inv
+                singular = 1
+        else:
+            Pm = ti.Matrix([[aux_in[i, r, c] for c in ti.static(range(n))] for r in ti.static(range(n))])
+            Pm += self._q_matrix(p[1])
+            r = ti.max(p[2] * (M - H0).norm_sqr() / n, p[3])
+            S = M @ Pm @ M.transpose() + r * I
+            Kt, rel = gauss_jordan(S, M @ Pm)  # S symmetric: K^T = S^-1 H P^-
+            K = Kt.transpose()
+            IKH = I - K @ M
+            P = IKH @ Pm @ IKH.transpose() + r * K @ K.transpose()
+            R = K
+            lam = r / (Pm.trace() / n)
+            if not (rel > 0.0):
+                R = H0inv
+                singular = 1
+        for a in ti.static(range(n)):
+            for b in ti.static(range(n)):
+                aux_out[i, a, b] = P[a, b]
+        return R, lam, singular
+
+    @staticmethod
+    def offset(R: np.ndarray, M: np.ndarray, mean_prev: np.ndarray) -> np.ndarray:
+        """``b_ik = (I - K_i H_i) x^-_ik`` for mean_prev (N, K, n)."""
+        KH = np.einsum("iab,ibc->iac", R, M)
+        return mean_prev - np.einsum("iab,ikb->ika", KH, mean_prev)

@@ -1,0 +1,174 @@
+"""Regularizer limits, the paper's formulas, Kalman algebra and state, stability, linearity,
+and that a lambda sweep compiles once."""
+
+import numpy as np
+import pytest
+
+import taichi_sph2
+from taichi_sph2.operators.sph2 import SPH2Engine
+from taichi_sph2.particles.domain import Domain
+from taichi_sph2.particles.lattice import lattice, perturbed_lattice
+from taichi_sph2.regularizers import REGULARIZERS, make_regularizer
+from tolerances import EXACT_REL
+
+N_SIDE = 20
+DX = 1.0 / N_SIDE
+H = 1.2 * DX
+K = 2 * np.pi
+
+
+def _field(x):
+    return np.sin(K * x[:, 0]) * np.cos(K * x[:, 1]) + x[:, 0] * x[:, 1]
+
+
+def _run(x, reg="none", box=(1.0, 1.0), values=None, **opts):
+    v = _field(x) if values is None else values
+    return taichi_sph2.evaluate_operators(
+        x, v, np.full(len(x), DX**2), H, box=list(box) if box else None, regularizer=reg,
+        regularizer_options=opts,
+    )
+
+
+@pytest.fixture(scope="module")
+def disordered():
+    return Domain.from_box(2, [1, 1]).wrap(perturbed_lattice([N_SIDE] * 2, DX, 0.4, seed=3))
+
+
+@pytest.fixture(scope="module")
+def perfect():
+    return lattice([N_SIDE] * 2, DX)
+
+
+def test_fixed_small_lambda_equals_none(disordered):
+    ref = _run(disordered)
+    for form in ("tikhonov", "lavrentiev"):
+        r = _run(disordered, "fixed", lam=1e-14, form=form)
+        assert np.allclose(r.x, ref.x, rtol=1e-6, atol=1e-8 * np.abs(ref.x).max())
+
+
+@pytest.mark.parametrize("prior", ["zero", "operator"])
+def test_fixed_large_lambda_tends_to_prior(disordered, prior):
+    r = _run(disordered, "fixed", lam=1e12, prior=prior)
+    x_bar = 0 * r.y if prior == "zero" else np.einsum("ab,ib->ia", np.linalg.inv(r.H0), r.y)
+    assert np.abs(r.x - x_bar).max() < 1e-8 * np.abs(r.y).max()
+
+
+def test_adaptive_is_none_on_the_lattice_and_follows_eq9_off_it(perfect, disordered):
+    on = _run(perfect, "adaptive")
+    assert np.abs(on.lam).max() < 1e-20
+    assert np.allclose(on.x, _run(perfect).x, rtol=0, atol=1e-10 * np.abs(on.x).max())
+    for kappa in (1.0, 3.0):
+        r = _run(disordered, "adaptive", kappa_lambda=kappa, lam_max=10.0)
+        reg = make_regularizer("adaptive", 2, kappa_lambda=kappa, lam_max=10.0)
+        expected = kappa * np.sum((r.M - r.H0) ** 2, axis=(1, 2)) / 3
+        assert np.allclose(r.lam, expected, rtol=1e-12)
+        assert np.allclose(reg.lam_np(r.M, r.H0), expected, rtol=1e-12)
+        # the solve is the corrected MAP formula (6.1) with that lambda, x_bar = 0
+        A = np.einsum("iba,ibc->iac", r.M, r.M) + r.lam[:, None, None] * np.eye(3)
+        x = np.linalg.solve(A, np.einsum("iba,ib->ia", r.M, r.y)[..., None])[..., 0]
+        assert np.allclose(r.x, x, rtol=1e-9, atol=1e-9 * np.abs(x).max())
+
+
+def test_adaptive_clamps_lambda(disordered):
+    r = _run(disordered, "adaptive", lam_min=1e-3, lam_max=2e-3)
+    assert r.lam.min() >= 1e-3 and r.lam.max() <= 2e-3
+
+
+@pytest.mark.parametrize("name", ["tsvd", "det_blend"])
+def test_baselines_are_inactive_on_the_lattice(perfect, name):
+    r = _run(perfect, name)
+    assert np.allclose(r.x, _run(perfect).x, rtol=0, atol=1e-10 * np.abs(r.x).max())
+    assert np.abs(r.lam).max() == 0.0
+
+
+def test_one_kalman_step_is_the_corrected_map_formula(disordered):
+    """P^- = alpha^-1 I (literal variant, zero previous P) and mean x_bar: one update equals
+    x_bar + (H^T H + lam I)^-1 H^T (y - H x_bar), lam = ||dH||^2 / n (formulation §7.2)."""
+    alpha = 0.5
+    first = _run(disordered, "kalman", variant="literal", alpha=alpha, r_min=1e-300)
+    rng = np.random.default_rng(0)
+    x_bar = rng.normal(size=first.state["mean"].shape)
+    state = {"mean": x_bar, "P": np.zeros_like(first.state["P"]), "ids": first.state["ids"]}
+    v = _field(disordered)
+    r = taichi_sph2.evaluate_operators(
+        disordered, v, np.full(len(disordered), DX**2), H, box=[1, 1], regularizer="kalman",
+        regularizer_options=dict(variant="literal", alpha=alpha, r_min=1e-300), state=state,
+    )
+    lam = np.sum((r.M - r.H0) ** 2, axis=(1, 2)) / 3
+    xb = x_bar[:, 0, :]
+    A = np.einsum("iba,ibc->iac", r.M, r.M) + lam[:, None, None] * np.eye(3)
+    rhs = np.einsum("iba,ib->ia", r.M, r.y - np.einsum("iab,ib->ia", r.M, xb))
+    expected = xb + np.linalg.solve(A, rhs[..., None])[..., 0]
+    assert np.allclose(r.x, expected, rtol=1e-8, atol=1e-8 * np.abs(expected).max())
+    assert np.allclose(r.lam, lam, rtol=1e-10)
+
+
+def test_kalman_first_call_is_full_inverse_and_state_follows_particles(disordered):
+    v = _field(disordered)
+    V = np.full(len(disordered), DX**2)
+    ids = np.arange(len(disordered)) * 7 + 3
+    kw = dict(box=[1, 1], regularizer="kalman")
+    r0 = taichi_sph2.evaluate_operators(disordered, v, V, H, particle_ids=ids, **kw)
+    assert np.allclose(r0.x, _run(disordered).x, rtol=1e-10, atol=1e-10)
+    moved = disordered + 0.05 * DX * np.sin(7 * disordered)
+    r1 = taichi_sph2.evaluate_operators(moved, _field(moved), V, H, state=r0.state,
+                                        particle_ids=ids, **kw)
+    perm = np.random.default_rng(1).permutation(len(ids))
+    r1p = taichi_sph2.evaluate_operators(moved[perm], _field(moved)[perm], V, H, state=r0.state,
+                                         particle_ids=ids[perm], **kw)
+    assert np.allclose(r1p.x, r1.x[perm], rtol=1e-12, atol=1e-12 * np.abs(r1.x).max())
+    assert np.array_equal(r1p.state["ids"], ids[perm])
+    with pytest.raises(ValueError, match="has no state"):
+        taichi_sph2.evaluate_operators(moved, _field(moved), V, H, state=r0.state,
+                                       particle_ids=ids + 1, **kw)
+
+
+def _near_singular_layouts():
+    line = np.stack([np.linspace(0.1, 0.9, 30), np.full(30, 0.5)], axis=1)
+    g = lattice([N_SIDE, N_SIDE], DX)
+    squeezed = np.stack([g[:, 0], 0.5 + 0.08 * (g[:, 1] - 0.5)], axis=1)
+    return {"collinear": line, "squeezed": squeezed}
+
+
+@pytest.mark.parametrize("name", sorted(REGULARIZERS))
+@pytest.mark.parametrize("layout", ["collinear", "squeezed"])
+def test_every_regularizer_is_finite_on_near_singular_layouts(name, layout):
+    x = _near_singular_layouts()[layout]
+    r = _run(x, name, box=None)
+    for arr in (r.gradient1, r.gradient2, r.hessian, r.laplacian):
+        assert np.all(np.isfinite(arr)), f"{name} on {layout}"
+    if layout == "collinear":
+        assert np.all(r.flags != 0)  # every particle flagged: A_i and M_i are singular
+
+
+LINEAR = ["none", "fixed", "adaptive", "tsvd", "det_blend"]
+
+
+@pytest.mark.parametrize("name", LINEAR)
+def test_linear_regularizers_keep_the_laplacian_linear(disordered, name):
+    rng = np.random.default_rng(2)
+    p1, p2 = rng.normal(size=(2, len(disordered)))
+    r = _run(disordered, name, values=np.stack([p1, p2, 2.0 * p1 - 3.0 * p2], 1))
+    combo = 2.0 * r.laplacian[:, 0] - 3.0 * r.laplacian[:, 1]
+    assert np.allclose(r.laplacian[:, 2], combo, rtol=0, atol=EXACT_REL * np.abs(combo).max())
+
+
+def test_lambda_sweep_compiles_once(disordered):
+    compiled = SPH2Engine.solve_operator._primal.compiled_kernels
+    _run(disordered, "fixed", lam=1e-6)
+    before = len(compiled)
+    for lam in (1e-5, 1e-4, 1e-3, 1e-2, 1e-1):
+        _run(disordered, "fixed", lam=lam)
+    assert len(compiled) == before
+
+
+@pytest.mark.parametrize(
+    "name,opts,match",
+    [("fixed", {"lam": -1}, "lam"), ("fixed", {"form": "x"}, "form"), ("fixed", {"mu": 1}, "mu"),
+     ("adaptive", {"h0": "hex"}, "h0"), ("kalman", {"variant": "v"}, "variant"),
+     ("tsvd", {"kappa_ratio": 0.5}, "kappa_ratio"), ("det_blend", {"alpha": 2}, "alpha"),
+     ("adaptive", {"gamma": "x"}, "gamma")],
+)
+def test_bad_options_name_the_key(name, opts, match):
+    with pytest.raises(ValueError, match=match):
+        make_regularizer(name, 2, **opts)
