@@ -1,0 +1,7 @@
+name: adaptive
+kappa_lambda: 1.0  # 1: entries reading of eq. (9) (default); n: bound reading
+lam_min: 0.0
+lam_max: 1.0
+gamma: identity
+prior: zero        # zero (the paper) | operator (x_bar = H0^-1 y)
+h0: lattice        # lattice | continuum

@@ -1,0 +1,3 @@
+name: det_blend
+alpha: 0.1
+eps: 1.0e-12

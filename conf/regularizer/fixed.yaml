@@ -1,0 +1,5 @@
+name: fixed
+lam: 1.0e-4
+form: tikhonov     # tikhonov | lavrentiev
+gamma: identity    # identity | frobenius
+prior: zero        # zero | operator

@@ -1,0 +1,2 @@
+name: tsvd
+kappa_ratio: 10.0  # kappa_max = kappa_ratio * kappa(H0)

@@ -1,0 +1,39 @@
+"""``python -m taichi_sph2 [overrides]``: the Hydra entry point.
+
+Default: the kinematic Taylor-Green surrogate of the paper's experiment (formulation.md
+§9.1.6) with the unregularized full inverse. Examples::
+
+    python -m taichi_sph2 regularizer=adaptive
+    python -m taichi_sph2 -m regularizer=none,fixed,adaptive,kalman
+    python -m taichi_sph2 -m regularizer=fixed regularizer.lam=1e-6,1e-4,1e-2
+"""
+
+from pathlib import Path
+
+import hydra
+from hydra.core.hydra_config import HydraConfig
+from omegaconf import DictConfig
+
+
+def _config_dir() -> str:
+    here = Path(__file__).resolve().parent
+    for cand in (here / "conf", here.parent / "conf"):  # installed package / source checkout
+        if (cand / "config.yaml").exists():
+            return str(cand)
+    raise FileNotFoundError("taichi_sph2 configuration directory (conf/) not found")
+
+
+@hydra.main(version_base="1.3", config_path=_config_dir(), config_name="config")
+def main(cfg: DictConfig) -> float:
+    from taichi_sph2.config.build import build_run
+
+    return build_run(cfg, Path(HydraConfig.get().runtime.output_dir)).execute()
+
+
+def cli() -> None:
+    """Console script ``taichi-sph2``."""
+    main()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,1 @@
+"""Exact solutions (NumPy only, no Taichi)."""

@@ -1,0 +1,1 @@
+"""Run-directory contract: metrics.csv (one row per evaluation), result.json."""

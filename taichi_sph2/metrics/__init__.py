@@ -1,0 +1,1 @@
+"""Error metrics (NumPy only)."""

@@ -1,0 +1,1 @@
+"""Scenes: initial layouts plus the loop that drives them."""
