@@ -24,7 +24,7 @@ VARIANTS = [
     ("fixed", {"lam": 1e-2, "prior": "operator"}),
     ("adaptive", {}), ("adaptive", {"kappa_lambda": 3.0}), ("adaptive", {"prior": "operator"}),
     ("adaptive", {"gamma": "frobenius"}), ("adaptive", {"h0": "continuum"}),
-    ("kalman", {}), ("tsvd", {}), ("det_blend", {}),
+    ("kalman", {}), ("tsvd", {}), ("det_blend", {}), ("evidence", {}), ("gcv", {}),
 ]
 
 

@@ -172,3 +172,18 @@ def test_lambda_sweep_compiles_once(disordered):
 def test_bad_options_name_the_key(name, opts, match):
     with pytest.raises(ValueError, match=match):
         make_regularizer(name, 2, **opts)
+
+
+@pytest.mark.parametrize("name", ["evidence", "gcv"])
+def test_data_driven_regularizers_are_exact_on_quadratics_and_react_to_noise(disordered, name):
+    """Exact data leave a zero residual, so the chosen lambda is (near) zero and the Galerkin
+    per-neighbour solve is exact; noisy data raise lambda."""
+    rng = np.random.default_rng(4)
+    Q = np.array([[1.0, 0.3], [0.3, -2.0]])
+    c = disordered - 0.5  # quadratic about the centre, interior particles only
+    quad = 0.5 * np.einsum("ia,ab,ib->i", c, Q, c)
+    noisy = quad + 1e-3 * rng.normal(size=len(quad))
+    r = _run(disordered, name, values=np.stack([quad, noisy], 1))
+    inner = np.all(np.abs(c) < 0.5 - 3 * DX, axis=1)
+    assert np.abs(r.hessian[inner, :, :, 0] - Q).max() < 1e-6
+    assert np.median(r.lam_fields[inner, 1]) > 100 * max(np.median(r.lam_fields[inner, 0]), 1e-12)

@@ -30,7 +30,8 @@ class OperatorResult:
     ``laplacian`` (N[, K]) = c . x (full inverse / regularized); ``laplacian_ni`` (trace of y,
     the "no inverse" baseline) and ``laplacian_sum`` (classical kernel-sum Laplacian);
     ``x`` (N, n[, K]) the raw unknowns and ``y`` the right-hand sides (3.2); ``cond`` (N,) kappa(M_i); ``sigma_min`` (N,);
-    ``lam`` (N,) the lambda used; ``dH`` (N,) ``||M_i - H0||_F``; ``flags`` (N,) bit field
+    ``lam`` (N,) the lambda used (data-driven regularizers choose one per field:
+    ``lam_fields`` (N, K), and ``lam`` is the first field's); ``dH`` (N,) ``||M_i - H0||_F``; ``flags`` (N,) bit field
     (:mod:`taichi_sph2.operators.flags`); ``n_neighbors`` (N,); ``M`` (N, n, n).
     """
 
@@ -46,6 +47,7 @@ class OperatorResult:
     sigma_min: np.ndarray
     cond_A: np.ndarray
     lam: np.ndarray
+    lam_fields: np.ndarray
     dH: np.ndarray
     flags: np.ndarray
     n_neighbors: np.ndarray
@@ -181,7 +183,7 @@ def evaluate_operators(
     b = None
     if reg.affine and mean_prev is not None:
         b = reg.offset(lay["R"], lay["M"], mean_prev)
-    flds = _fields(engine, x, V, h, domain, nl, lay, phi, b)
+    flds = _fields(engine, reg, x, V, h, domain, nl, lay, phi, b)
     out = {**lay, **flds}
     res = _result(out, nl, H0, dim, v.ndim == 1)
     if reg.affine:
@@ -229,7 +231,7 @@ def _layout(engine, reg, x, V, h, lam_A, domain, nl, H0, H0inv, P_prev=None):
     return lay
 
 
-def _fields(engine, x, V, h, domain, nl, lay, phi, b=None):
+def _fields(engine, reg, x, V, h, domain, nl, lay, phi, b=None):
     from taichi_sph2.operators.sph2 import allocate_fields
 
     N, dim = x.shape
@@ -237,10 +239,13 @@ def _fields(engine, x, V, h, domain, nl, lay, phi, b=None):
     flds = allocate_fields(N, K, dim)
     b = np.zeros((N, K, n_unknowns(dim))) if b is None else np.ascontiguousarray(b)
     engine.fields(
+        compiled_regularizer(reg), np.ascontiguousarray(reg.params(), dtype=np.float64),
         x, V, nl.nbr, nl.count, domain.box_array(), h, lay["gwt"], lay["G"], lay["R"], b,
         np.ascontiguousarray(phi), flds["g1"], flds["y"], flds["x"], flds["g2"], flds["lap"],
-        flds["lap_ni"], flds["lap_sum"],
+        flds["lap_ni"], flds["lap_sum"], flds["lam_fields"],
     )
+    if reg.data_driven:  # lambda is chosen per field: report the first field's as lam
+        lay["lam"][:] = flds["lam_fields"][:, 0]
     return flds
 
 
@@ -260,6 +265,6 @@ def _result(out, nl, H0, dim, squeeze):
     return OperatorResult(
         gradient1=g1, gradient2=g2, hessian=hess, laplacian=lap, laplacian_ni=ni,
         laplacian_sum=sm, x=xs, y=ys, cond=out["cond"], sigma_min=out["sigma_min"],
-        cond_A=out["condA"], lam=out["lam"], dH=out["dH"], flags=out["flags"],
+        cond_A=out["condA"], lam=out["lam"], lam_fields=out["lam_fields"], dH=out["dH"], flags=out["flags"],
         n_neighbors=nl.count.copy(), M=out["M"], H0=H0, neighbor_capacity=nl.capacity,
     )

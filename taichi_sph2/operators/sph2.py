@@ -178,6 +178,8 @@ class SPH2Engine:
     @ti.kernel
     def fields(
         self,
+        reg: ti.template(),
+        p: ti.types.ndarray(),
         x: ti.types.ndarray(),
         V: ti.types.ndarray(),
         nbr: ti.types.ndarray(),
@@ -196,8 +198,15 @@ class SPH2Engine:
         lap_out: ti.types.ndarray(),
         ni_out: ti.types.ndarray(),
         sum_out: ti.types.ndarray(),
+        lamf_out: ti.types.ndarray(),
     ):
-        """Per field: (2.2) g1, (3.2) y, x = R y + b, (4.1) g2, lap = c.x, NI = c.y, SUM."""
+        """Per field: (2.2) g1, (3.2) y, x = R y + b, (4.1) g2, lap = c.x, NI = c.y, SUM.
+
+        Data-driven regularizers (``reg.data_driven``: evidence, GCV) instead receive the
+        sufficient statistics of the over-determined per-neighbour system (formulation §8.1):
+        ``Phi^T Phi = sum_j omega_ij a_ij a_ij^T``, ``Phi^T t = sum_j omega_ij t_ij a_ij``,
+        ``t^T t = sum_j omega_ij t_ij^2`` with ``a_ij = s_ij - G_i r_ij``, ``t_ij = 2 e_ij``.
+        """
         d = ti.static(self.dim)
         n = ti.static(self.n)
         bx = self._box(box)
@@ -217,15 +226,30 @@ class SPH2Engine:
                     # classical SUM Laplacian (uncorrected grad w), formulation §3.5
                     lap_sum += 2.0 * V[j] * dphi * r.dot(self._grad_w(r, h)) / r.norm_sqr()
                 y = ti.Vector.zero(ti.f64, n)
+                PtP = ti.Matrix.zero(ti.f64, n, n)
+                Ptt = ti.Vector.zero(ti.f64, n)
+                tt = 0.0
                 for k in range(cnt):
                     j = nbr[i, k]
                     r = self._rij(x, i, j, bx)
                     gwt = self._vec3(gwt_in, i, k)
                     omega = V[j] * r.dot(gwt) / r.norm_sqr() ** 2
                     e = phi[j, f] - phi[i, f] - r.dot(g1)
-                    y += 2.0 * omega * e * self._s(r)
-                b = ti.Vector([b_in[i, f, m] for m in ti.static(range(n))])
-                xs = R @ y + b
+                    s_ij = self._s(r)
+                    y += 2.0 * omega * e * s_ij
+                    if ti.static(reg.data_driven):
+                        a = s_ij - G @ r
+                        PtP += omega * a.outer_product(a)
+                        Ptt += omega * 2.0 * e * a
+                        tt += omega * 4.0 * e * e
+                xs = ti.Vector.zero(ti.f64, n)
+                lamf = 0.0
+                if ti.static(reg.data_driven):
+                    xs, lamf = reg.solve_data(PtP, Ptt, tt, cnt, p)
+                else:
+                    b = ti.Vector([b_in[i, f, m] for m in ti.static(range(n))])
+                    xs = R @ y + b
+                lamf_out[i, f] = lamf
                 g2 = g1 - 0.5 * (G.transpose() @ xs)
                 for a in ti.static(range(d)):
                     g1_out[i, f, a] = g1[a]
@@ -258,5 +282,5 @@ def allocate_fields(N: int, K: int, dim: int) -> dict[str, np.ndarray]:
     z = np.zeros
     return dict(
         g1=z((N, K, dim)), y=z((N, K, n)), x=z((N, K, n)), g2=z((N, K, dim)), lap=z((N, K)),
-        lap_ni=z((N, K)), lap_sum=z((N, K)),
+        lap_ni=z((N, K)), lap_sum=z((N, K)), lam_fields=z((N, K)),
     )

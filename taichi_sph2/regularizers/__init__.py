@@ -6,7 +6,9 @@
 from taichi_sph2.regularizers.base import Regularizer
 from taichi_sph2.regularizers.adaptive import AdaptiveBayes
 from taichi_sph2.regularizers.det_blend import DeterminantBlend
+from taichi_sph2.regularizers.evidence import EvidenceMaximisation
 from taichi_sph2.regularizers.fixed import FixedRidge
+from taichi_sph2.regularizers.gcv import GeneralisedCrossValidation
 from taichi_sph2.regularizers.kalman import KalmanHistory
 from taichi_sph2.regularizers.none import NoRegularization
 from taichi_sph2.regularizers.tsvd import TruncatedSVD
@@ -14,7 +16,7 @@ from taichi_sph2.regularizers.tsvd import TruncatedSVD
 REGULARIZERS: dict[str, type[Regularizer]] = {
     cls.name: cls
     for cls in (NoRegularization, FixedRidge, AdaptiveBayes, KalmanHistory, TruncatedSVD,
-                DeterminantBlend)
+                DeterminantBlend, EvidenceMaximisation, GeneralisedCrossValidation)
 }
 
 

@@ -30,6 +30,9 @@ class Regularizer:
 
     name = "base"
     affine = False
+    #: data-driven regularizers choose lambda per field from the per-neighbour system
+    #: (``solve_data``); the solve operator R_i is then unused for x
+    data_driven = False
     #: option keys accepted by the constructor (the Hydra group ``regularizer/`` uses the same)
     option_keys: tuple[str, ...] = ()
 
