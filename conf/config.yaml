@@ -1,16 +1,20 @@
-# Primary config of `python -m taichi_sph2`. Groups mirror the code: scene/, regularizer/.
+# Primary config of `python -m taichi_sph2`. Groups mirror the code (scene/ declares its
+# effects, regularizer/, kernel/, time/, output/, runtime/, neighbors/); experiment/, sweep/
+# and debug/ are optional overlays.
 defaults:
-  - scene: taylor_green_kinematic
+  - scene: taylor_green
   - regularizer: none
+  - kernel: wendland_c2
+  - time: fixed
+  - output: default
+  - runtime: cpu
+  - neighbors: cell_list
+  - experiment: null
+  - sweep: null
+  - debug: null
   - _self_
 
 study: ${scene.name}
-kernel: wendland_c2
-runtime:
-  arch: cpu
-  precision: f64
-  cpu_max_num_threads: null
-  offline_cache: true
 
 hydra:
   run:
@@ -21,3 +25,4 @@ hydra:
   job:
     env_set:
       TI_SKIP_VERSION_CHECK: "ON"
+      ENABLE_TAICHI_HEADER_PRINT: "0"

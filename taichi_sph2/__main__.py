@@ -1,7 +1,7 @@
 """``python -m taichi_sph2 [overrides]``: the Hydra entry point.
 
-Default: the kinematic Taylor-Green surrogate of the paper's experiment (formulation.md
-§9.1.6) with the unregularized full inverse. Examples::
+Default: the paper's experiment, the dynamic ISPH Taylor-Green vortex with the unregularized
+full inverse (formulation.md §9.1). Examples::
 
     python -m taichi_sph2 regularizer=adaptive
     python -m taichi_sph2 -m regularizer=none,fixed,adaptive,kalman
@@ -21,6 +21,11 @@ def _config_dir() -> str:
         if (cand / "config.yaml").exists():
             return str(cand)
     raise FileNotFoundError("taichi_sph2 configuration directory (conf/) not found")
+
+
+from taichi_sph2.config.schema import register
+
+register()
 
 
 @hydra.main(version_base="1.3", config_path=_config_dir(), config_name="config")

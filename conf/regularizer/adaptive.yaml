@@ -1,3 +1,6 @@
+defaults:
+  - base_regularizer
+  - _self_
 name: adaptive
 kappa_lambda: 1.0  # 1: entries reading of eq. (9) (default); n: bound reading
 lam_min: 0.0

@@ -1,3 +1,6 @@
+defaults:
+  - base_regularizer
+  - _self_
 name: fixed
 lam: 1.0e-4
 form: tikhonov     # tikhonov | lavrentiev

@@ -1,3 +1,6 @@
+defaults:
+  - base_regularizer
+  - _self_
 name: kalman
 variant: decoupled # decoupled (Q = q dt Gamma^-1) | literal (Q = alpha^-1 I, the seed)
 alpha: 1.0e-2

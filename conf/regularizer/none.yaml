@@ -1,1 +1,4 @@
+defaults:
+  - base_regularizer
+  - _self_
 name: none

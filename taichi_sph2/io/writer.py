@@ -1,10 +1,13 @@
-"""Writes a run directory. Rows are appended and flushed as they come, so a run that is
-interrupted or diverges keeps everything written so far."""
+"""Writes a run directory: ``metrics.csv`` (one row per sample, flushed as it comes),
+``snapshots/t_<time>.npz`` at the output times, ``pipeline.json`` at start and
+``result.json`` at the end. An interrupted or diverged run keeps everything written so far."""
 
 import csv
 import json
 import subprocess
 from pathlib import Path
+
+import numpy as np
 
 
 class RunWriter:
@@ -18,11 +21,25 @@ class RunWriter:
     def row(self, row: dict) -> None:
         if self._writer is None:
             self._fh = open(self.dir / "metrics.csv", "w", newline="")
-            self._writer = csv.DictWriter(self._fh, fieldnames=list(row))
+            self._writer = csv.DictWriter(self._fh, fieldnames=list(row), extrasaction="ignore")
             self._writer.writeheader()
         self._writer.writerow(row)
         self._fh.flush()
         self.rows += 1
+
+    def snapshot(self, t: float, arrays: dict) -> None:
+        d = self.dir / "snapshots"
+        d.mkdir(exist_ok=True)
+        np.savez_compressed(d / f"t_{t:.4f}.npz", t=t, **arrays)
+
+    def log_start(self, info: dict) -> None:
+        """The pipeline and the allocated fields, before the first step."""
+        with open(self.dir / "pipeline.json", "w") as fh:
+            json.dump(info, fh, indent=2, default=str)
+        names = " -> ".join(e["name"] for e in info["pipeline"])
+        print(f"[taichi_sph2] pipeline: {names}")
+        print(f"[taichi_sph2] allocated: {', '.join(info['allocated_fields'])}"
+              f"{'; ' + ', '.join(info['regularizer_state']) if info['regularizer_state'] else ''}")
 
     def result(self, payload: dict) -> None:
         with open(self.dir / "result.json", "w") as fh:

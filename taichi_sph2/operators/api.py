@@ -15,11 +15,14 @@ import numpy as np
 
 from taichi_sph2 import runtime
 from taichi_sph2.operators.monomials import n_unknowns, x_to_hessian
+from taichi_sph2.operators.service import (
+    DEFAULT_CAPACITY,
+    compute_fields,
+    compute_layout,
+    engine_for,
+    lattice_operator,
+)
 from taichi_sph2.particles.domain import Domain
-
-DEFAULT_CAPACITY = {2: 64, 3: 192}  # formulation.md §1.3 buffer sizes; grown on overflow
-
-_cache: dict = {}
 
 
 @dataclass
@@ -91,24 +94,6 @@ def _validate(positions, values, volumes, h):
     return x, v, V, float(h)
 
 
-def _engine(dim: int, kernel_name: str):
-    from taichi_sph2.kernels import make_kernel
-    from taichi_sph2.operators.sph2 import SPH2Engine
-    from taichi_sph2.particles.neighbors import CellList
-
-    key = (runtime.generation(), "engine", dim, kernel_name)
-    if key not in _cache:
-        _cache[key] = (SPH2Engine(dim, make_kernel(kernel_name, dim)), CellList(dim))
-    return _cache[key]
-
-
-def compiled_regularizer(reg):
-    """The canonical instance for ``reg``'s compile-time structure (a template argument is
-    keyed by object identity, so reusing one instance per structure avoids recompiles)."""
-    key = (runtime.generation(), "reg", reg.static_key())
-    return _cache.setdefault(key, reg)
-
-
 def evaluate_operators(
     positions,
     values,
@@ -146,7 +131,6 @@ def evaluate_operators(
         previous call to continue the filter; with ``particle_ids`` (N,) the state follows the
         particles' identities through any reordering. ``res.state`` is the new state.
     """
-    from taichi_sph2.operators.reference import continuum_moment_matrix, lattice_moment_matrix
     from taichi_sph2.regularizers import make_regularizer
 
     x, v, V, h = _validate(positions, values, volumes, h)
@@ -161,29 +145,23 @@ def evaluate_operators(
     if ids.shape != (N,) or len(np.unique(ids)) != N:
         raise ValueError(f"particle_ids must be {N} distinct labels")
     runtime.ensure_initialized()
-    engine, cells = _engine(dim, kernel)
+    engine, cells = engine_for(dim, kernel)
     reg = make_regularizer(regularizer, dim, **dict(regularizer_options or {}))
     dx = float(np.mean(V) ** (1.0 / dim)) if dx is None else float(dx)
     if not (np.isfinite(dx) and dx > 0):
         raise ValueError(f"dx must be a positive finite number, got {dx!r}")
-    if getattr(reg, "h0", "lattice") == "continuum":
-        H0 = continuum_moment_matrix(dim)
-    else:
-        H0 = lattice_moment_matrix(dim, kernel, h / dx)
-    H0inv = np.linalg.inv(H0)
-    if hasattr(reg, "kappa_h0"):
-        reg.kappa_h0 = float(np.linalg.cond(H0))
+    H0, H0inv = lattice_operator(reg, dim, kernel, h / dx)
     mean_prev, P_prev = _match_state(state, ids, N, K, dim) if reg.affine else (None, None)
     if reg.affine:
         reg.initialising = mean_prev is None
 
     cap = int(neighbor_capacity or DEFAULT_CAPACITY[dim])
     nl = cells.build(x, engine.kernel.support_radius(h), domain, cap, on_overflow="grow")
-    lay = _layout(engine, reg, x, V, h, lam_A, domain, nl, H0, H0inv, P_prev)
+    lay = compute_layout(engine, reg, x, V, h, lam_A, domain, nl, H0, H0inv, P_prev)
     b = None
     if reg.affine and mean_prev is not None:
         b = reg.offset(lay["R"], lay["M"], mean_prev)
-    flds = _fields(engine, reg, x, V, h, domain, nl, lay, phi, b)
+    flds = compute_fields(engine, reg, x, V, h, domain, nl, lay, phi, b)
     out = {**lay, **flds}
     res = _result(out, nl, H0, dim, v.ndim == 1)
     if reg.affine:
@@ -208,45 +186,6 @@ def _match_state(state, ids, N, K, dim):
     except KeyError as exc:
         raise ValueError(f"particle id {exc.args[0]} has no state") from exc
     return mean[take], P[take]
-
-
-def _layout(engine, reg, x, V, h, lam_A, domain, nl, H0, H0inv, P_prev=None):
-    from taichi_sph2.operators.sph2 import allocate_layout
-
-    N, dim = x.shape
-    n = n_unknowns(dim)
-    lay = allocate_layout(N, nl.capacity, dim)
-    box = domain.box_array()
-    engine.geometry(
-        x, V, nl.nbr, nl.count, box, h, float(lam_A), lay["L"], lay["gwt"], lay["G"], lay["T"],
-        lay["M"], lay["condA"], lay["flags"],
-    )
-    aux_in = np.zeros((N, n, n)) if P_prev is None else np.ascontiguousarray(P_prev)
-    lay["aux_out"] = np.zeros((N, n, n))
-    engine.solve_operator(
-        compiled_regularizer(reg), np.ascontiguousarray(reg.params(), dtype=np.float64),
-        lay["M"], H0, H0inv, lay["R"], lay["lam"], lay["dH"], lay["cond"], lay["sigma_min"],
-        lay["flags"], aux_in, lay["aux_out"],
-    )
-    return lay
-
-
-def _fields(engine, reg, x, V, h, domain, nl, lay, phi, b=None):
-    from taichi_sph2.operators.sph2 import allocate_fields
-
-    N, dim = x.shape
-    K = phi.shape[1]
-    flds = allocate_fields(N, K, dim)
-    b = np.zeros((N, K, n_unknowns(dim))) if b is None else np.ascontiguousarray(b)
-    engine.fields(
-        compiled_regularizer(reg), np.ascontiguousarray(reg.params(), dtype=np.float64),
-        x, V, nl.nbr, nl.count, domain.box_array(), h, lay["gwt"], lay["G"], lay["R"], b,
-        np.ascontiguousarray(phi), flds["g1"], flds["y"], flds["x"], flds["g2"], flds["lap"],
-        flds["lap_ni"], flds["lap_sum"], flds["lam_fields"],
-    )
-    if reg.data_driven:  # lambda is chosen per field: report the first field's as lam
-        lay["lam"][:] = flds["lam_fields"][:, 0]
-    return flds
 
 
 def _result(out, nl, H0, dim, squeeze):

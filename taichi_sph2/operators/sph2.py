@@ -261,6 +261,127 @@ class SPH2Engine:
                 ni_out[i, f] = c.dot(y)
                 sum_out[i, f] = lap_sum
 
+    # -- the pressure Poisson matrix, matrix-free (formulation §5.2) -------------------------
+    @ti.kernel
+    def laplacian_coefficients(
+        self,
+        x: ti.types.ndarray(),
+        V: ti.types.ndarray(),
+        nbr: ti.types.ndarray(),
+        count: ti.types.ndarray(),
+        box: ti.types.ndarray(),
+        gwt_in: ti.types.ndarray(),
+        T_in: ti.types.ndarray(),
+        R_in: ti.types.ndarray(),
+        a_out: ti.types.ndarray(),
+        diag_out: ti.types.ndarray(),
+    ):
+        """``a_ij = (R_i^T c) . b_ij`` with ``b_ij = 2 (omega_ij s_ij - V_j T_i grad~w_ij)``
+        (5.2)-(5.3), so that ``<lap p>_i = sum_j a_ij (p_j - p_i)``; ``diag_i = -sum_j a_ij``."""
+        d = ti.static(self.dim)
+        n = ti.static(self.n)
+        bx = self._box(box)
+        c = self._c()
+        for i in range(x.shape[0]):
+            cnt = ti.min(count[i], nbr.shape[1])
+            T = self._mat(T_in, i, n, d)
+            z = self._mat(R_in, i, n, n).transpose() @ c
+            diag = 0.0
+            for k in range(cnt):
+                j = nbr[i, k]
+                r = self._rij(x, i, j, bx)
+                gwt = self._vec3(gwt_in, i, k)
+                omega = V[j] * r.dot(gwt) / r.norm_sqr() ** 2
+                b = 2.0 * (omega * self._s(r) - V[j] * (T @ gwt))
+                a = z.dot(b)
+                a_out[i, k] = a
+                diag -= a
+            for k in range(cnt, nbr.shape[1]):
+                a_out[i, k] = 0.0
+            diag_out[i] = diag
+
+    @ti.kernel
+    def classical_coefficients(
+        self,
+        x: ti.types.ndarray(),
+        V: ti.types.ndarray(),
+        nbr: ti.types.ndarray(),
+        count: ti.types.ndarray(),
+        box: ti.types.ndarray(),
+        h: ti.f64,
+        a_out: ti.types.ndarray(),
+        diag_out: ti.types.ndarray(),
+    ):
+        """Classical (SUM) Laplacian coefficients ``a_ij = 2 V_j r_ij . grad w_ij / r_ij^2``
+        (formulation §3.5): always >= 0 (an M-matrix), not consistent on disorder."""
+        bx = self._box(box)
+        for i in range(x.shape[0]):
+            cnt = ti.min(count[i], nbr.shape[1])
+            diag = 0.0
+            for k in range(cnt):
+                j = nbr[i, k]
+                r = self._rij(x, i, j, bx)
+                a = 2.0 * V[j] * r.dot(self._grad_w(r, h)) / r.norm_sqr()
+                a_out[i, k] = a
+                diag -= a
+            for k in range(cnt, nbr.shape[1]):
+                a_out[i, k] = 0.0
+            diag_out[i] = diag
+
+    @ti.kernel
+    def apply_laplacian(
+        self,
+        nbr: ti.types.ndarray(),
+        count: ti.types.ndarray(),
+        a_in: ti.types.ndarray(),
+        p: ti.types.ndarray(),
+        pin: ti.i32,
+        out: ti.types.ndarray(),
+    ):
+        """``out_i = sum_j a_ij (p_j - p_i)``; row ``pin`` (if >= 0) is replaced by ``p_pin``."""
+        for i in range(p.shape[0]):
+            cnt = ti.min(count[i], nbr.shape[1])
+            acc = 0.0
+            for k in range(cnt):
+                acc += a_in[i, k] * (p[nbr[i, k]] - p[i])
+            out[i] = acc
+            if i == pin:
+                out[i] = p[i]
+
+    @ti.kernel
+    def shifting_displacement(
+        self,
+        x: ti.types.ndarray(),
+        V: ti.types.ndarray(),
+        nbr: ti.types.ndarray(),
+        count: ti.types.ndarray(),
+        box: ti.types.ndarray(),
+        h: ti.f64,
+        w_dx: ti.f64,
+        coef: ti.f64,
+        R_ps: ti.f64,
+        n_ps: ti.f64,
+        cap: ti.f64,
+        out: ti.types.ndarray(),
+    ):
+        """PS-A particle shifting (Asai-group LS-SPH code, formulation §5.5):
+        ``dr_i = -coef sum_j V_j [1 + R (w_ij / w(dx))^n] grad w_ij``, |dr_i| <= cap,
+        with ``coef = C_PS U_max dt h``."""
+        bx = self._box(box)
+        for i in range(x.shape[0]):
+            cnt = ti.min(count[i], nbr.shape[1])
+            dr = ti.Vector.zero(ti.f64, self.dim)
+            for k in range(cnt):
+                j = nbr[i, k]
+                r = self._rij(x, i, j, bx)
+                w = self.kernel.w(r.norm(), h)
+                dr -= coef * V[j] * (1.0 + R_ps * (w / w_dx) ** n_ps) * self._grad_w(r, h)
+            nrm = dr.norm()
+            if nrm > cap:
+                dr *= cap / nrm
+            for a in ti.static(range(self.dim)):
+                out[i, a] = dr[a]
+
     @ti.func
     def _vec3(self, arr: ti.template(), i, k):
         return ti.Vector([arr[i, k, a] for a in ti.static(range(self.dim))])

@@ -1,0 +1,11 @@
+defaults:
+  - base_runtime
+  - _self_
+arch: cpu
+precision: f64
+cpu_max_num_threads: null
+offline_cache: true
+offline_cache_file_path: null
+fast_math: false
+debug: false
+random_seed: 0

@@ -1,0 +1,105 @@
+"""Structured-config schemas (Hydra ConfigStore) for every group, so a wrong type, an unknown
+key or a misspelt option fails at composition, before ``ti.init`` (taichi-hydra-notes §2.1).
+Ranges and allowed values are checked in :mod:`taichi_sph2.config.build`, also before any work.
+"""
+
+from dataclasses import dataclass
+from dataclasses import field as dc_field
+from typing import Any, Optional
+
+from hydra.core.config_store import ConfigStore
+
+
+@dataclass
+class SceneConf:
+    name: str = "taylor_green"
+    dx: float = 0.05
+    U: float = 1.0
+    nu: float = 1.0e-3
+    rho: float = 1.0
+    k: float = 3.141592653589793
+    t_end: float = 1.0
+    n: int = 40
+    eps: float = 0.3
+    seed: int = 0
+    field: str = "sin"
+    effects: dict[str, Any] = dc_field(default_factory=dict)
+
+
+@dataclass
+class RegularizerConf:
+    """Union of every regularizer's options; each regularizer accepts only its own
+    (:data:`taichi_sph2.regularizers.REGULARIZERS`), checked in build."""
+
+    name: str = "none"
+    lam: Optional[float] = None
+    form: Optional[str] = None
+    gamma: Optional[str] = None
+    prior: Optional[str] = None
+    kappa_lambda: Optional[float] = None
+    lam_min: Optional[float] = None
+    lam_max: Optional[float] = None
+    h0: Optional[str] = None
+    variant: Optional[str] = None
+    alpha: Optional[float] = None
+    q: Optional[float] = None
+    prior_var: Optional[float] = None
+    r_min: Optional[float] = None
+    p0: Optional[float] = None
+    kappa_ratio: Optional[float] = None
+    eps: Optional[float] = None
+    n_iter: Optional[int] = None
+    n_grid: Optional[int] = None
+
+
+@dataclass
+class KernelConf:
+    name: str = "wendland_c2"
+    h_over_dx: float = 1.2
+
+
+@dataclass
+class TimeConf:
+    mode: str = "fixed"
+    dt: float = 1.0e-3
+    c_cfl: float = 0.25
+    c_visc: float = 0.125
+
+
+@dataclass
+class OutputConf:
+    metrics_every: float = 0.01
+    output_times: list[float] = dc_field(default_factory=list)
+    snapshots: bool = True
+    diverge_threshold: float = 1000.0
+
+
+@dataclass
+class RuntimeConf:
+    arch: str = "cpu"
+    precision: str = "f64"
+    cpu_max_num_threads: Optional[int] = None
+    offline_cache: bool = True
+    offline_cache_file_path: Optional[str] = None
+    fast_math: bool = False
+    debug: bool = False
+    random_seed: int = 0
+
+
+@dataclass
+class NeighborsConf:
+    capacity: Optional[int] = None
+    on_overflow: str = "grow"
+    lam_A: float = 0.0
+
+
+GROUPS = {
+    "scene": SceneConf, "regularizer": RegularizerConf, "kernel": KernelConf, "time": TimeConf,
+    "output": OutputConf, "runtime": RuntimeConf, "neighbors": NeighborsConf,
+}
+
+
+def register() -> None:
+    cs = ConfigStore.instance()
+    for group, node in GROUPS.items():
+        cs.store(group=group, name=f"base_{group}", node=node)

@@ -1,0 +1,39 @@
+"""Effects: one physical or numerical contribution to a time step each, one file per effect.
+
+A scene's config names its effects in order; :class:`~taichi_sph2.effects.base.Pipeline`
+checks at build time that every field an effect reads is written by the scene's initial state
+or an earlier effect (or, for fields carried between steps, by a later one), allocates only the
+fields the named effects write, and times every effect.
+"""
+
+from taichi_sph2.effects.base import Effect, ParticleState, Pipeline, StepContext
+
+EFFECTS = {}
+
+
+def register(cls):
+    EFFECTS[cls.name] = cls
+    return cls
+
+
+def make_effect(name: str, **params) -> Effect:
+    _load()
+    if name not in EFFECTS:
+        raise ValueError(f"effects: {name!r} is not one of {sorted(EFFECTS)}")
+    return EFFECTS[name](**params)
+
+
+def _load():
+    from taichi_sph2.effects import (  # noqa: F401  (registration side effect)
+        exact_advection,
+        exact_operators,
+        layout,
+        position_update,
+        pressure_correction,
+        pressure_projection,
+        shifting,
+        viscosity,
+    )
+
+
+__all__ = ["EFFECTS", "Effect", "ParticleState", "Pipeline", "StepContext", "make_effect"]

@@ -1,0 +1,112 @@
+"""Effect protocol, particle state, step context and the pipeline."""
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+class ParticleState:
+    """Structure-of-arrays particle state; a field exists only once something allocates it."""
+
+    def __init__(self, n: int, dim: int):
+        self.n, self.dim = n, dim
+        self._f: dict[str, np.ndarray] = {}
+
+    def allocate(self, name: str, shape=(), value=0.0) -> np.ndarray:
+        if name not in self._f:
+            self._f[name] = np.full((self.n, *shape), value, dtype=np.float64)
+        return self._f[name]
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self._f[name]
+
+    def __setitem__(self, name: str, arr) -> None:
+        self._f[name] = np.asarray(arr)
+
+    def __contains__(self, name: str) -> bool:
+        return name in self._f
+
+    def allocated(self) -> list[str]:
+        return sorted(self._f)
+
+
+@dataclass
+class StepContext:
+    """What effects share during a run: time, the operator service (only if an effect asked
+    for it), the exact solution (if the scene has one) and per-step records."""
+
+    t: float = 0.0
+    dt: float = 1e-3
+    step: int = 0
+    ops: object = None
+    exact: object = None
+    wrap: object = None  # positions -> positions wrapped into the periodic box
+    records: dict = field(default_factory=dict)
+    params: dict = field(default_factory=dict)
+    is_sample_step: bool = True
+
+
+class Effect:
+    """``reads``/``writes`` name particle fields (``layout`` is the operator layout).
+    ``needs_operators`` asks the pipeline for the SPH(2) operator service."""
+
+    name = "effect"
+    reads: tuple[str, ...] = ()
+    writes: tuple[str, ...] = ()
+    needs_operators = False
+    shapes: dict = {}
+
+    def setup(self, state: ParticleState, ctx: StepContext) -> None:
+        for f in self.writes:
+            if f != "layout":
+                state.allocate(f, self.shapes.get(f, ()))
+
+    def apply(self, state: ParticleState, ctx: StepContext) -> None:  # pragma: no cover
+        raise NotImplementedError
+
+
+class Pipeline:
+    """Ordered effects with a build-time read/write check and per-effect timing."""
+
+    def __init__(self, effects: list[Effect], provided: tuple[str, ...]):
+        self.effects = effects
+        self.wall = {e.name: 0.0 for e in effects}
+        self.check(provided)
+
+    def check(self, provided) -> None:
+        available = set(provided)
+        written_later = {f for e in self.effects for f in e.writes}
+        names = [e.name for e in self.effects]
+        if len(set(names)) != len(names):
+            raise ValueError(f"effects: an effect is listed twice in {names}")
+        for e in self.effects:
+            for f in e.reads:
+                if f in available:
+                    continue
+                if f in written_later and f != "layout" and f not in ("grad_u", "lap_u"):
+                    continue  # carried from the previous step (e.g. u written by a corrector)
+                writers = [o.name for o in self.effects if f in o.writes]
+                raise ValueError(
+                    f"effects: {e.name!r} reads {f!r}, but neither the scene nor an earlier "
+                    f"effect writes it (writers: {writers or 'none'}; pipeline: {names})"
+                )
+            available.update(e.writes)
+
+    @property
+    def needs_operators(self) -> bool:
+        return any(e.needs_operators for e in self.effects)
+
+    def setup(self, state, ctx) -> None:
+        for e in self.effects:
+            e.setup(state, ctx)
+
+    def run(self, state, ctx) -> None:
+        for e in self.effects:
+            t0 = time.perf_counter()
+            e.apply(state, ctx)
+            self.wall[e.name] += time.perf_counter() - t0
+
+    def describe(self) -> list[dict]:
+        return [{"name": e.name, "reads": list(e.reads), "writes": list(e.writes)}
+                for e in self.effects]

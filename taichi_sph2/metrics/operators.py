@@ -1,0 +1,71 @@
+"""Metrics rows from a run's state against the scene's exact solution (formulation §9.1.3)."""
+
+import numpy as np
+
+from taichi_sph2.metrics import errors as E
+
+HESS_NAMES = ("xx", "yy", "2xy")
+
+
+def operator_metrics(exact, x, t, state) -> tuple[dict, dict]:
+    """Errors of <grad u>(2), <grad u>(1), the Laplacian, NI, and the Hessian components at
+    positions ``x`` and time ``t``; returns (row, per-particle arrays for snapshots)."""
+    F = exact.F(t)
+    g_ex = exact.grad_u(x, t)
+    lap_ex = exact.laplacian_u(x, t)
+    x_ex = exact.x_u(x, t)
+    e_grad = E.per_particle(state["grad_u"], g_ex, exact.U * exact.k * F)
+    e_lap = E.per_particle(state["lap_u"], lap_ex, 2 * exact.U * exact.k**2 * F)
+    row = {
+        "err_grad_vx": E.rel_l2(state["grad_u"], g_ex),
+        "err_grad1_vx": E.rel_l2(state["grad1_u"], g_ex),
+        "err_lap_vx": E.rel_l2(state["lap_u"], lap_ex),
+        "err_lap_ni_vx": E.rel_l2(state["lap_ni_u"], lap_ex),
+    }
+    row.update(E.summary("e_grad_vx", e_grad))
+    row.update(E.summary("e_lap_vx", e_lap))
+    e_x = np.abs(state["hess_u"] - x_ex) / (exact.U * exact.k**2 * F)
+    for m, name in enumerate(HESS_NAMES):
+        row[f"err_x_{name}"] = E.rel_l2(state["hess_u"][:, m], x_ex[:, m])
+    return row, {"e_grad": e_grad, "e_lap": e_lap, "e_x": e_x}
+
+
+def flow_metrics(exact, x, t, u, p=None, grad_p=None, t_p=None, rho=1.0, area=4.0) -> dict:
+    """Velocity/pressure errors, decay and energy; PySPH-compatible ``l1``, ``linf``, ``p_l1``
+    (peers.md §6: linf = |max|v| - U F| / U F; l1 = mean||v| - |v_e|| / mean|v_e|;
+    p_l1 = mean|p - p_mean - p_e| / max|p_e|)."""
+    u_ex = exact.velocity(x, t)
+    speed, speed_ex = np.linalg.norm(u, axis=1), np.linalg.norm(u_ex, axis=1)
+    umax_ex = exact.U * exact.F(t)
+    row = {
+        "err_u": E.rel_l2(u, u_ex),
+        "umax": float(speed.max()), "umax_exact": float(umax_ex),
+        "linf": float(abs(speed.max() - umax_ex) / umax_ex),
+        "l1": float(np.mean(np.abs(speed - speed_ex)) / np.mean(speed_ex)),
+        "ke": float(0.5 * rho * np.sum(speed**2) * area / len(x)),
+        "ke_exact": float(exact.kinetic_energy(t, area)) if hasattr(exact, "kinetic_energy") else np.nan,
+    }
+    if p is not None:
+        tp = t if t_p is None else t_p
+        p_ex = exact.pressure(x, tp)
+        p_ex = p_ex - p_ex.mean()
+        row["p_l1"] = float(np.mean(np.abs(p - p.mean() - p_ex)) / np.max(np.abs(p_ex)))
+        row["err_p"] = E.rel_l2(p - p.mean(), p_ex)
+    if grad_p is not None:
+        tp = t if t_p is None else t_p
+        k, F2 = exact.k, exact.F(tp) ** 2
+        gp_ex = 0.5 * exact.rho * exact.U**2 * k * np.stack(
+            [np.sin(2 * k * x[:, 0]), np.sin(2 * k * x[:, 1])], axis=1) * F2
+        row["err_grad_p"] = E.rel_l2(grad_p, gp_ex)
+    return row
+
+
+def layout_metrics(layout: dict) -> dict:
+    lam, cond = layout["lam"], layout["cond"]
+    return {
+        "lam_median": float(np.median(lam)), "lam_p95": float(np.percentile(lam, 95)),
+        "lam_max": float(np.max(lam)), "cond_median": float(np.median(cond)),
+        "cond_max": float(np.max(cond)), "dH_median": float(np.median(layout["dH"])),
+        "dH_max": float(np.max(layout["dH"])),
+        "n_flagged": int(np.count_nonzero(layout["flags"])),
+    }

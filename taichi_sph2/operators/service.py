@@ -1,0 +1,198 @@
+"""Shared machinery behind the public API and the simulation effects.
+
+:func:`engine_for` caches compiled engines per Taichi runtime, dimension and kernel;
+:func:`compiled_regularizer` maps a regularizer to the canonical instance of its compile-time
+structure (template arguments are keyed by identity); :func:`compute_layout` and
+:func:`compute_fields` run the geometry/solve-operator and the per-field kernels;
+:class:`Operators` keeps one layout per particle configuration for a time-stepping run.
+"""
+
+import numpy as np
+
+from taichi_sph2 import runtime
+from taichi_sph2.operators.monomials import n_unknowns
+
+DEFAULT_CAPACITY = {2: 64, 3: 192}  # formulation.md §1.3 buffer sizes; grown on overflow
+
+_cache: dict = {}
+
+
+def lattice_operator(reg, dim: int, kernel: str, h_over_dx: float):
+    """``(H0, H0^-1)`` for ``reg`` (lattice by default, continuum if ``reg.h0`` says so)."""
+    from taichi_sph2.operators.reference import continuum_moment_matrix, lattice_moment_matrix
+
+    if getattr(reg, "h0", "lattice") == "continuum":
+        H0 = continuum_moment_matrix(dim)
+    else:
+        H0 = lattice_moment_matrix(dim, kernel, h_over_dx)
+    if hasattr(reg, "kappa_h0"):
+        reg.kappa_h0 = float(np.linalg.cond(H0))
+    return H0, np.linalg.inv(H0)
+
+
+def engine_for(dim: int, kernel_name: str):
+    from taichi_sph2.kernels import make_kernel
+    from taichi_sph2.operators.sph2 import SPH2Engine
+    from taichi_sph2.particles.neighbors import CellList
+
+    key = (runtime.generation(), "engine", dim, kernel_name)
+    if key not in _cache:
+        _cache[key] = (SPH2Engine(dim, make_kernel(kernel_name, dim)), CellList(dim))
+    return _cache[key]
+
+
+def compiled_regularizer(reg):
+    """The canonical instance for ``reg``'s compile-time structure (a template argument is
+    keyed by object identity, so reusing one instance per structure avoids recompiles)."""
+    key = (runtime.generation(), "reg", reg.static_key())
+    return _cache.setdefault(key, reg)
+
+
+def compute_layout(engine, reg, x, V, h, lam_A, domain, nl, H0, H0inv, P_prev=None):
+    from taichi_sph2.operators.sph2 import allocate_layout
+
+    N, dim = x.shape
+    n = n_unknowns(dim)
+    lay = allocate_layout(N, nl.capacity, dim)
+    box = domain.box_array()
+    engine.geometry(
+        x, V, nl.nbr, nl.count, box, h, float(lam_A), lay["L"], lay["gwt"], lay["G"], lay["T"],
+        lay["M"], lay["condA"], lay["flags"],
+    )
+    aux_in = np.zeros((N, n, n)) if P_prev is None else np.ascontiguousarray(P_prev)
+    lay["aux_out"] = np.zeros((N, n, n))
+    engine.solve_operator(
+        compiled_regularizer(reg), np.ascontiguousarray(reg.params(), dtype=np.float64),
+        lay["M"], H0, H0inv, lay["R"], lay["lam"], lay["dH"], lay["cond"], lay["sigma_min"],
+        lay["flags"], aux_in, lay["aux_out"],
+    )
+    return lay
+
+
+def compute_fields(engine, reg, x, V, h, domain, nl, lay, phi, b=None):
+    from taichi_sph2.operators.sph2 import allocate_fields
+
+    N, dim = x.shape
+    K = phi.shape[1]
+    flds = allocate_fields(N, K, dim)
+    b = np.zeros((N, K, n_unknowns(dim))) if b is None else np.ascontiguousarray(b)
+    engine.fields(
+        compiled_regularizer(reg), np.ascontiguousarray(reg.params(), dtype=np.float64),
+        x, V, nl.nbr, nl.count, domain.box_array(), h, lay["gwt"], lay["G"], lay["R"], b,
+        np.ascontiguousarray(phi), flds["g1"], flds["y"], flds["x"], flds["g2"], flds["lap"],
+        flds["lap_ni"], flds["lap_sum"], flds["lam_fields"],
+    )
+    if reg.data_driven:  # lambda is chosen per field: report the first field's as lam
+        lay["lam"][:] = flds["lam_fields"][:, 0]
+    return flds
+
+
+
+
+class Operators:
+    """One particle configuration at a time, for a time-stepping run.
+
+    :meth:`update` rebuilds neighbours, geometry and the solve operator for new positions;
+    :meth:`apply` evaluates fields on that layout. A stateful regularizer (``kalman``) keeps its
+    mean per named field ``group`` (the covariance recursion is data-independent, so one P per
+    particle serves every group); stateless runs allocate no such state. The pressure solve
+    needs a solve operator linear in y: affine or data-driven regularizers are replaced there
+    by ``ppe_regularizer`` (default: the paper's memoryless ``adaptive``), formulation §7.4.4.
+    """
+
+    def __init__(self, dim, kernel, regularizer, regularizer_options, h, dx, domain,
+                 capacity=None, lam_A=0.0, on_overflow="grow", ppe_regularizer="adaptive"):
+        from taichi_sph2.regularizers import make_regularizer
+
+        self.dim, self.kernel_name, self.h, self.dx = dim, kernel, float(h), float(dx)
+        self.domain = domain
+        self.engine, self.cells = engine_for(dim, kernel)
+        self.reg = make_regularizer(regularizer, dim, **dict(regularizer_options or {}))
+        self.H0, self.H0inv = lattice_operator(self.reg, dim, kernel, self.h / self.dx)
+        self.capacity = int(capacity or DEFAULT_CAPACITY[dim])
+        self.lam_A = float(lam_A)
+        self.on_overflow = on_overflow
+        self.stateful = bool(self.reg.affine)
+        self.linear = not (self.reg.affine or self.reg.data_driven)
+        self._ppe_reg = None if self.linear else make_regularizer(ppe_regularizer, dim)
+        self._P = None
+        self._means: dict[str, np.ndarray] = {}
+        self.layout = None
+        self._ppe = None
+        self._ppe_clip = None
+        self.nl = None
+        self.n_layouts = 0
+
+    def allocated_state(self) -> list[str]:
+        """Names of the regularizer state arrays this run holds (empty without kalman)."""
+        return (["kalman.P"] + [f"kalman.mean[{g}]" for g in self._means]) if self.stateful else []
+
+    def update(self, x, V):
+        self.x = np.ascontiguousarray(x, dtype=np.float64)
+        self.V = np.ascontiguousarray(V, dtype=np.float64)
+        self.nl = self.cells.build(self.x, self.engine.kernel.support_radius(self.h), self.domain,
+                                   self.capacity, on_overflow=self.on_overflow)
+        self.capacity = self.nl.capacity  # keep a grown capacity for later steps
+        if self.stateful:
+            self.reg.initialising = self._P is None
+        self.layout = compute_layout(self.engine, self.reg, self.x, self.V, self.h, self.lam_A,
+                                     self.domain, self.nl, self.H0, self.H0inv, self._P)
+        if self.stateful:
+            self._P = self.layout["aux_out"].copy()
+        self._ppe = None
+        self._ppe_clip = None
+        self.n_layouts += 1
+        return self.layout
+
+    def apply(self, phi, group: str | None = None) -> dict:
+        """Operators on ``phi`` (N, K) for the current layout; arrays in (N, K, ...) order."""
+        phi = np.ascontiguousarray(phi, dtype=np.float64)
+        phi = phi[:, None] if phi.ndim == 1 else phi
+        b = None
+        if (self.stateful and group is not None and group in self._means
+                and not self.reg.initialising):
+            b = self.reg.offset(self.layout["R"], self.layout["M"], self._means[group])
+        out = compute_fields(self.engine, self.reg, self.x, self.V, self.h, self.domain,
+                             self.nl, self.layout, phi, b)
+        if self.stateful and group is not None:
+            self._means[group] = out["x"].copy()
+        return out
+
+    # -- pressure Poisson operator ------------------------------------------------------------
+    def _ppe_solve_operator(self):
+        if self.linear:
+            return self.layout["R"]
+        lay = compute_layout(self.engine, self._ppe_reg, self.x, self.V, self.h, self.lam_A,
+                             self.domain, self.nl, self.H0, self.H0inv)
+        return lay["R"]
+
+    def laplacian_matrix(self, clip_negative: bool = False, kind: str = "sph2"):
+        """``(a_ij, diag_i)`` of ``<lap p>_i = sum_j a_ij (p_j - p_i)`` for this layout.
+
+        ``clip_negative`` drops negative off-diagonal coefficients (an M-matrix again; rows
+        still sum to zero), giving up consistency where the SPH(2) stencil lost positivity."""
+        if self._ppe is None or self._ppe_clip != (clip_negative, kind):
+            self._ppe_clip = (clip_negative, kind)
+            N = len(self.x)
+            a = np.zeros((N, self.nl.capacity))
+            diag = np.zeros(N)
+            if kind == "classical":
+                self.engine.classical_coefficients(
+                    self.x, self.V, self.nl.nbr, self.nl.count, self.domain.box_array(), self.h,
+                    a, diag)
+            else:
+                self.engine.laplacian_coefficients(
+                    self.x, self.V, self.nl.nbr, self.nl.count, self.domain.box_array(),
+                    self.layout["gwt"], self.layout["T"], self._ppe_solve_operator(), a, diag)
+            if clip_negative:
+                a = np.maximum(a, 0.0)
+                diag = -a.sum(axis=1)
+            self._ppe = (a, diag)
+        return self._ppe
+
+    def laplacian_apply(self, p, pin=-1):
+        a, _ = self._ppe
+        out = np.zeros_like(p)
+        self.engine.apply_laplacian(self.nl.nbr, self.nl.count, a,
+                                    np.ascontiguousarray(p), int(pin), out)
+        return out

@@ -1,0 +1,157 @@
+"""The run loop shared by every scene: builds the pipeline from the scene's effect list,
+allocates only what those effects write, steps in time, writes metrics rows and snapshots as
+they come, and ends with a status (ok, diverged, interrupted) instead of raising."""
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from taichi_sph2.effects import ParticleState, Pipeline, StepContext, make_effect
+from taichi_sph2.metrics.operators import flow_metrics, layout_metrics, operator_metrics
+from taichi_sph2.time.stepping import TimeStepping
+
+SCENES = ("taylor_green", "taylor_green_kinematic", "taylor_green_shifted", "static_disorder")
+
+
+@dataclass
+class RunSpec:
+    """Plain values built by :mod:`taichi_sph2.config.build` (no config objects below it)."""
+
+    scene: str
+    scene_params: dict
+    effects: dict  # ordered: effect name -> parameters
+    kernel: str = "wendland_c2"
+    h_over_dx: float = 1.2
+    regularizer: str = "none"
+    regularizer_options: dict = field(default_factory=dict)
+    capacity: int | None = None
+    on_overflow: str = "grow"
+    lam_A: float = 0.0
+    time: TimeStepping = field(default_factory=TimeStepping)
+    metrics_every: float = 0.01  # simulated seconds between metrics rows
+    output_times: tuple = ()
+    diverge_threshold: float = 1e3
+    snapshots: bool = True
+
+
+def _setup(spec: RunSpec):
+    if spec.scene.startswith("taylor_green"):
+        from taichi_sph2.scenes.taylor_green import setup
+    elif spec.scene == "static_disorder":
+        from taichi_sph2.scenes.static_disorder import setup
+    else:
+        raise ValueError(f"scene.name={spec.scene!r} is not one of {SCENES}")
+    return setup(spec.scene_params)
+
+
+def build(spec: RunSpec):
+    """Scene, state, pipeline and context; nothing is allocated for effects not named."""
+    sc = _setup(spec)
+    state = ParticleState(len(sc.x), sc.x.shape[1])
+    state["x"] = sc.x.copy()
+    state["V"] = sc.V.copy()
+    state["ids"] = np.arange(len(sc.x))
+    effects = [make_effect(name, **(params or {})) for name, params in spec.effects.items()]
+    pipeline = Pipeline(effects, provided=("x", "V", "ids") + tuple(sc.initial))
+    ctx = StepContext(exact=sc.exact, wrap=sc.domain.wrap)
+    if "kalman" == spec.regularizer:
+        spec.regularizer_options.setdefault("dt", spec.time.dt)
+    if pipeline.needs_operators:
+        from taichi_sph2.operators.service import Operators
+
+        ctx.ops = Operators(2, spec.kernel, spec.regularizer, spec.regularizer_options,
+                            spec.h_over_dx * sc.dx, sc.dx, sc.domain, spec.capacity,
+                            lam_A=spec.lam_A, on_overflow=spec.on_overflow)
+    pipeline.setup(state, ctx)
+    for name, init in sc.initial.items():
+        if name in state:
+            state[name][:] = init(state["x"])
+    return sc, state, pipeline, ctx
+
+
+def run(spec: RunSpec, on_row=None, on_snapshot=None, should_stop=lambda: False,
+        on_start=None):
+    """Run to ``t_end``; ``on_row``/``on_snapshot`` receive rows and arrays as they appear."""
+    sc, state, pipeline, ctx = build(spec)
+    dt, n_steps = spec.time.resolve(sc.t_end, sc.exact, spec.h_over_dx * sc.dx)
+    ctx.dt = dt
+    every = max(1, int(round(spec.metrics_every / dt))) if n_steps else 1
+    out_steps = {int(round(t / dt)) for t in spec.output_times if t <= sc.t_end + 1e-12} \
+        if n_steps else {0}
+    info = {"n_particles": len(sc.x), "n_steps": n_steps, "dt": dt,
+            "pipeline": pipeline.describe(), "allocated_fields": state.allocated(),
+            "regularizer_state": ctx.ops.allocated_state() if ctx.ops else []}
+    if on_start:
+        on_start(info)
+    t_wall0 = time.perf_counter()
+    status, extra = _loop(spec, sc, state, pipeline, ctx, n_steps, dt, every, out_steps,
+                          on_row, on_snapshot, should_stop, t_wall0)
+    info.update(extra)
+    info["regularizer_state"] = ctx.ops.allocated_state() if ctx.ops else []
+    info["wall_per_effect_s"] = dict(pipeline.wall)
+    info["wall_loop_s"] = time.perf_counter() - t_wall0
+    return status, info
+
+
+def _loop(spec, sc, state, pipeline, ctx, n_steps, dt, every, out_steps, on_row, on_snapshot,
+          should_stop, t_wall0):
+    for step in range(n_steps + 1):
+        t = step * dt
+        ctx.t, ctx.step = t, step
+        ctx.is_sample_step = step % every == 0 or step in out_steps or step == n_steps
+        if should_stop():
+            return "interrupted", {"t_stop": t, "reason": "signal"}
+        x_n = state["x"].copy()
+        u_n = state["u"].copy() if "u" in state else None
+        ctx.records = {}
+        try:
+            pipeline.run(state, ctx)
+        except FloatingPointError as exc:
+            return "diverged", {"t_fail": t, "reason": str(exc)}
+        if "u" in state and not np.all(np.isfinite(state["u"])):
+            return "diverged", {"t_fail": t, "reason": "non-finite velocity"}
+        if not np.all(np.isfinite(state["x"])):
+            return "diverged", {"t_fail": t, "reason": "non-finite positions"}
+        if ctx.is_sample_step:
+            row, arrays = _row(spec, sc, state, ctx, pipeline, t, step, x_n, u_n, step in out_steps)
+            row["wall_total_s"] = time.perf_counter() - t_wall0
+            if on_row:
+                on_row(row)
+            if on_snapshot and step in out_steps and spec.snapshots:
+                on_snapshot(t, {"x": x_n, "ids": state["ids"], **arrays})
+            errs = [row.get("err_grad_vx", 0.0), row.get("err_lap_vx", 0.0), row.get("err_u", 0.0)]
+            if not np.all(np.isfinite(errs)):
+                return "diverged", {"t_fail": t, "reason": "non-finite error"}
+            if max(errs) > spec.diverge_threshold:
+                return "diverged", {"t_fail": t,
+                                    "reason": f"error {max(errs):.3g} above {spec.diverge_threshold}"}
+    return "ok", {}
+
+
+def _row(spec, sc, state, ctx, pipeline, t, step, x_n, u_n, is_output):
+    row = {"t": round(t, 12), "step": step, "output": bool(is_output)}
+    arrays = {}
+    if "grad_u" in state:
+        r, arrays = operator_metrics(sc.exact, x_n, t, state)
+        row.update(r)
+    if u_n is not None and hasattr(sc.exact, "pressure"):
+        p = state["p"] if "p" in state else None
+        gp = state["grad_p"] if "grad_p" in state else None
+        row.update(flow_metrics(sc.exact, x_n, t, u_n, p, gp, t_p=t + ctx.dt,
+                                rho=getattr(sc.exact, "rho", 1.0)))
+        arrays["u"] = u_n
+        if p is not None:
+            arrays["p"] = p.copy()
+    if ctx.ops is not None and ctx.ops.layout is not None:
+        row.update(layout_metrics(ctx.ops.layout))
+        for k in ("lam", "cond", "dH", "flags"):
+            arrays[k] = ctx.ops.layout[k].copy()
+    if "div_u_star" in state:
+        row["div_u_star_max"] = float(np.max(np.abs(state["div_u_star"])))
+    for k in ("ppe_iterations", "ppe_residual", "ppe_converged", "ppe_negative_coefficients"):
+        if k in ctx.records:
+            row[k] = ctx.records[k]
+    for name, w in pipeline.wall.items():
+        row[f"wall_{name}_s"] = w
+    return row, arrays

@@ -1,0 +1,28 @@
+"""``static_disorder``: a frozen n x n lattice on the periodic unit square perturbed by
+``eps dx U[-1/2, 1/2]^2`` (seeded) and an analytic field (formulation §9.2): one evaluation at
+t = 0 for operator studies and convergence sweeps (``scene.n=20,40,80``)."""
+
+import numpy as np
+
+from taichi_sph2.analytic.fields import FIELDS
+from taichi_sph2.particles.domain import Domain
+from taichi_sph2.particles.lattice import perturbed_lattice
+from taichi_sph2.scenes.base import SceneSetup
+
+
+def setup(cfg: dict) -> SceneSetup:
+    n = int(cfg["n"])
+    if n < 5:
+        raise ValueError(f"scene.n={n} must be >= 5")
+    dx = 1.0 / n
+    field = cfg.get("field", "sin")
+    if field not in FIELDS:
+        raise ValueError(f"scene.field={field!r} is not one of {sorted(FIELDS)}")
+    eps = float(cfg.get("eps", 0.3))
+    if not 0.0 <= eps <= 1.0:
+        raise ValueError(f"scene.eps={eps} must lie in [0, 1]")
+    domain = Domain(2, (0.0, 0.0), (1.0, 1.0), (True, True))
+    x = domain.wrap(perturbed_lattice([n, n], dx, eps, seed=int(cfg.get("seed", 0))))
+    kw = {"k": float(cfg["k"])} if field == "sin" and "k" in cfg else {}
+    return SceneSetup(x=x, V=np.full(len(x), dx * dx), domain=domain, exact=FIELDS[field](**kw),
+                      dx=dx, t_end=0.0, initial={})

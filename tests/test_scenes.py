@@ -1,0 +1,157 @@
+"""Scenes and effects: the PPE converges at O(h^2), a short dynamic TGV conserves what it
+should, the kinematic TGV matches an independent computation, and effects the scene does not
+name are neither computed, compiled nor allocated."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from helpers import compose_cfg, run_job
+from taichi_sph2.effects import make_effect
+from taichi_sph2.effects.base import ParticleState, Pipeline, StepContext
+from taichi_sph2.linalg.bicgstab import bicgstab
+from taichi_sph2.operators.service import Operators
+from taichi_sph2.particles.domain import Domain
+from taichi_sph2.particles.lattice import perturbed_lattice
+
+
+def _poisson_error(n, eps=0.3):
+    """Solve <lap p> = f (manufactured, periodic unit square) with the PPE machinery."""
+    dx = 1.0 / n
+    dom = Domain(2, (0.0, 0.0), (1.0, 1.0), (True, True))
+    x = dom.wrap(perturbed_lattice([n, n], dx, eps, seed=n))
+    k = 2 * np.pi
+    p_ex = np.sin(k * x[:, 0]) * np.sin(k * x[:, 1])
+    f = -2 * k * k * p_ex
+    V = np.full(len(x), dx * dx)
+    ops = Operators(2, "wendland_c2", "none", {}, 1.2 * dx, dx, dom)
+    ops.update(x, V)
+    state = ParticleState(len(x), 2)
+    state["x"], state["V"] = x, V
+    eff = make_effect("pressure_projection", rtol=1e-11, maxiter=2000)
+    ctx = StepContext(dt=1.0, ops=ops)
+    eff.setup(state, ctx)
+    # reuse the effect's bordered solve by feeding rho/dt * div = f through a fake u*:
+    a, diag = ops.laplacian_matrix()
+    w = V / V.sum() * np.mean(np.abs(diag))
+    N = len(x)
+
+    def matvec(z):
+        return np.append(ops.laplacian_apply(z[:N]) + z[N], w @ z[:N])
+
+    dd = np.append(diag, np.mean(np.abs(diag)))
+    z, info = bicgstab(matvec, np.append(f, 0.0), precond=lambda r: r / dd, rtol=1e-11,
+                       maxiter=3000)
+    assert info.converged
+    p = z[:N] - z[:N].mean()
+    return float(np.sqrt(np.mean((p - p_ex) ** 2)) / np.sqrt(np.mean(p_ex**2)))
+
+
+def test_manufactured_poisson_converges_at_second_order():
+    e32, e64 = _poisson_error(32), _poisson_error(64)
+    assert np.log2(e32 / e64) > 1.75  # formulation §9.2: 7.9e-3 -> 2.0e-3 (order 2)
+    assert e64 < 5e-3
+
+
+def test_short_dynamic_tgv_keeps_divergence_small_and_follows_energy_decay(tmp_path):
+    result, m = run_job(tmp_path, ["scene.dx=0.1", "scene.t_end=0.05",
+                                   "output.output_times=[0.05]"])
+    assert result["status"] == "ok"
+    last = m.iloc[-1]
+    assert abs(last["ke"] / last["ke_exact"] - 1) < 5e-3
+    assert last["err_u"] < 0.02 and last["linf"] < 0.02
+    assert m["ppe_converged"].all()
+    # |div u*| is the one-step divergence the projection removes: O(dt U k^2 dx^2) scale
+    assert m["div_u_star_max"].max() < 0.1
+
+
+def test_kinematic_tgv_matches_an_independent_computation(tmp_path):
+    """Advect the lattice with an independent RK4 here, apply the NumPy reference operators at
+    t = 0.2 and compare with the run's metrics.csv row."""
+    from taichi_sph2.analytic.taylor_green import TaylorGreen
+    from taichi_sph2.metrics.errors import rel_l2
+    from taichi_sph2.operators.reference import reference_operators
+    from taichi_sph2.particles.lattice import lattice
+
+    result, m = run_job(tmp_path, ["scene=taylor_green_kinematic", "scene.dx=0.1",
+                                   "scene.t_end=0.2", "output.output_times=[0.2]"])
+    assert result["status"] == "ok"
+    tg = TaylorGreen()
+    x = lattice([20, 20], 0.1, lower=[-1, -1])
+    dt = 1e-3
+    for s in range(200):
+        t = s * dt
+        k1 = tg.velocity(x, t)
+        k2 = tg.velocity(x + dt / 2 * k1, t + dt / 2)
+        k3 = tg.velocity(x + dt / 2 * k2, t + dt / 2)
+        k4 = tg.velocity(x + dt * k3, t + dt)
+        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    dom = Domain(2, (-1.0, -1.0), (2.0, 2.0), (True, True))
+    x = dom.wrap(x)
+    ref = reference_operators(x, tg.velocity(x, 0.2)[:, 0], np.full(400, 0.01), 0.12, dom)
+    row = m[np.isclose(m["t"], 0.2)].iloc[0]
+    assert np.isclose(row["err_grad_vx"], rel_l2(ref["g2"][:, :, 0], tg.grad_u(x, 0.2)), rtol=1e-8)
+    assert np.isclose(row["err_lap_vx"], rel_l2(ref["lap"][:, 0], tg.laplacian_u(x, 0.2)), rtol=1e-8)
+    assert np.isclose(row["err_grad1_vx"], rel_l2(ref["g1"][:, :, 0], tg.grad_u(x, 0.2)), rtol=1e-8)
+
+
+def test_kinematic_scene_neither_allocates_nor_compiles_pressure(tmp_path):
+    code = f"""
+import json, sys
+sys.path.insert(0, {str(__import__('pathlib').Path(__file__).parent)!r})
+from helpers import run_job
+from taichi_sph2.operators.sph2 import SPH2Engine
+result, m = run_job({str(tmp_path)!r}, ["scene=taylor_green_kinematic", "debug=tiny"])
+print(json.dumps({{
+    "ppe": len(SPH2Engine.laplacian_coefficients._primal.compiled_kernels),
+    "shift": len(SPH2Engine.shifting_displacement._primal.compiled_kernels),
+    "fields": len(SPH2Engine.fields._primal.compiled_kernels),
+    "allocated": result["info"]["allocated_fields"],
+    "reg_state": result["info"]["regularizer_state"],
+    "pipeline": [e["name"] for e in result["info"]["pipeline"]],
+}}))
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    info = json.loads(out.stdout.strip().splitlines()[-1])
+    assert info["ppe"] == 0 and info["shift"] == 0 and info["fields"] >= 1
+    assert not {"p", "u_star", "grad_p", "div_u_star"} & set(info["allocated"])
+    assert info["reg_state"] == []
+    assert info["pipeline"] == ["layout", "exact_operators", "exact_advection"]
+    assert json.loads((tmp_path / "pipeline.json").read_text())["allocated_fields"] == info["allocated"]
+
+
+def test_kalman_run_allocates_its_state_and_dynamic_run_lists_pressure(tmp_path):
+    result, _ = run_job(tmp_path / "k", ["scene=taylor_green_kinematic", "debug=tiny",
+                                         "regularizer=kalman"])
+    assert result["info"]["regularizer_state"] == ["kalman.P", "kalman.mean[u]"]
+    result, _ = run_job(tmp_path / "d", ["debug=tiny"])
+    assert {"p", "u_star", "grad_p"} <= set(result["info"]["allocated_fields"])
+
+
+def test_pipeline_rejects_an_effect_reading_an_unwritten_field():
+    effects = [make_effect("layout"), make_effect("pressure_correction")]
+    with pytest.raises(ValueError, match="'pressure_correction' reads 'u_star'.*writers: none"):
+        Pipeline(effects, provided=("x", "V"))
+
+
+def test_static_disorder_scene_reports_operator_errors(tmp_path):
+    result, m = run_job(tmp_path, ["scene=static_disorder", "scene.n=20", "scene.eps=0.3"])
+    assert result["status"] == "ok" and len(m) == 1
+    assert 1e-3 < m["err_grad_vx"].iloc[0] < 0.1
+    assert "p" not in result["info"]["allocated_fields"]
+
+
+def test_bad_config_is_rejected_before_any_work(tmp_path):
+    from taichi_sph2.config.build import build_spec
+
+    for override, match in [("regularizer.lam=-1", "lam"), ("scene.dx=-0.1", "scene.dx"),
+                            ("kernel.name=gauss", "kernel.name"),
+                            ("runtime.arch=tpu", "runtime.arch"),
+                            ("time.mode=adaptive", "time.mode")]:
+        ov = [override] + (["regularizer=fixed"] if "lam" in override else [])
+        with pytest.raises(ValueError, match=match):
+            build_spec(compose_cfg(ov))
+    assert not any(tmp_path.iterdir())
