@@ -12,6 +12,7 @@ defaults:
   - experiment: null
   - sweep: null
   - debug: null
+  - launcher: null
   - _self_
 
 study: ${scene.name}

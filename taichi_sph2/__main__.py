@@ -32,7 +32,22 @@ register()
 def main(cfg: DictConfig) -> float:
     from taichi_sph2.config.build import build_run
 
-    return build_run(cfg, Path(HydraConfig.get().runtime.output_dir)).execute()
+    out = Path(HydraConfig.get().runtime.output_dir)
+    try:
+        job = build_run(cfg, out)
+    except ValueError:
+        _discard(out)  # an invalid config leaves no run directory behind
+        raise
+    return job.execute()
+
+
+def _discard(out: Path) -> None:
+    """Remove a run directory that holds only Hydra's own files (.hydra/, the job log)."""
+    import shutil
+
+    if out.is_dir() and all(p.name in (".hydra", "__main__.log", "main.log") or
+                            p.suffix == ".log" for p in out.iterdir()):
+        shutil.rmtree(out, ignore_errors=True)
 
 
 def cli() -> None:

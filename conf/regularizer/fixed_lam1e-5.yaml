@@ -1,0 +1,6 @@
+# fixed ridge at lambda = 1e-5: one point of the paper's fixed-lambda sweep, so that one
+# multirun over the regularizer group covers none, the lambda grid, adaptive and kalman.
+defaults:
+  - fixed
+  - _self_
+lam: 1e-5

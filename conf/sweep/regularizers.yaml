@@ -1,0 +1,7 @@
+# @package _global_
+# Every regularizer at its default options, on whatever scene is selected.
+hydra:
+  mode: MULTIRUN
+  sweeper:
+    params:
+      regularizer: none,fixed,adaptive,kalman,tsvd,det_blend,evidence,gcv
