@@ -113,9 +113,12 @@ def _loop(spec, sc, state, pipeline, ctx, n_steps, dt, every, out_steps, on_row,
             return "diverged", {"t_fail": t, "reason": "non-finite velocity"}
         if not np.all(np.isfinite(state["x"])):
             return "diverged", {"t_fail": t, "reason": "non-finite positions"}
+        if step == 0:
+            first_step_s = time.perf_counter() - t_wall0
         if ctx.is_sample_step:
             row, arrays = _row(spec, sc, state, ctx, pipeline, t, step, x_n, u_n, step in out_steps)
             row["wall_total_s"] = time.perf_counter() - t_wall0
+            row["wall_first_step_s"] = first_step_s  # includes kernel compilation
             if on_row:
                 on_row(row)
             if on_snapshot and step in out_steps and spec.snapshots:

@@ -1,0 +1,1 @@
+"""Pure figure functions: DataFrames (and snapshot arrays) in, matplotlib Figures out."""

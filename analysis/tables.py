@@ -1,0 +1,89 @@
+"""The report's tables, as pandas DataFrames (written as CSV by :mod:`analysis.report`)."""
+
+import numpy as np
+import pandas as pd
+
+ERRORS = ["err_grad_vx", "err_grad1_vx", "err_lap_vx", "err_grad_p"]
+PAPER_TIMES = (0.1, 0.2, 0.29, 0.4, 0.5, 0.75, 1.0)
+KINEMATIC_TIMES = (0.2, 0.29, 0.4, 0.5)
+
+
+def _at_times(metrics, times, tol=1e-9):
+    m = metrics[np.isin(np.round(metrics["t"], 6), np.round(times, 6))] if len(metrics) else metrics
+    return m
+
+
+def err_summary(runs: pd.DataFrame, metrics: pd.DataFrame, times=PAPER_TIMES) -> pd.DataFrame:
+    """Per run x output time: the errors, L_inf and percentiles, lambda and kappa statistics;
+    runs without a row at a time (diverged earlier, interrupted) get a row with status only."""
+    cols = [c for c in metrics.columns if c.startswith(("err_", "e_grad", "e_lap", "lam_", "cond_",
+                                                        "dH_", "ppe_", "linf", "l1", "p_l1"))]
+    m = _at_times(metrics, times)
+    keep = ["run_dir", "t"] + cols
+    out = runs[["run_dir", "label", "regularizer", "lam", "scene", "dx", "status", "t_fail"]].merge(
+        m[keep] if len(m) else pd.DataFrame(columns=keep), on="run_dir", how="left")
+    return out.sort_values(["scene", "label", "t"], na_position="last").reset_index(drop=True)
+
+
+def err_table(summary: pd.DataFrame, error: str, times=PAPER_TIMES) -> pd.DataFrame:
+    """Paper-style pivot: regularizer (and lambda) x selected times for one error; diverged
+    runs show their status after the last time they reached."""
+    s = summary.dropna(subset=["t"]) if len(summary) else summary
+    if s.empty or error not in s:
+        return pd.DataFrame()
+    piv = s.pivot_table(index=["scene", "label"], columns="t", values=error, aggfunc="first")
+    piv = piv.reindex(columns=[t for t in times if t in piv.columns])
+    status = summary.groupby(["scene", "label"])["status"].first()
+    tfail = summary.groupby(["scene", "label"])["t_fail"].first()
+    piv["status"] = status.reindex(piv.index)
+    piv["t_fail"] = tfail.reindex(piv.index)
+    return piv
+
+
+def cost(runs: pd.DataFrame) -> pd.DataFrame:
+    cols = ["label", "scene", "dx", "n_particles", "n_steps", "status", "wall_s", "wall_loop_s",
+            "wall_first_step_s", "wall_per_step_s", "us_per_particle_step"]
+    cols += sorted(c for c in runs.columns if c.startswith("wall_") and c not in cols)
+    return runs[[c for c in cols if c in runs]].sort_values(["scene", "label"]).reset_index(drop=True)
+
+
+def kinematic_table(summary: pd.DataFrame, times=KINEMATIC_TIMES) -> pd.DataFrame:
+    """formulation §9.1.6 layout: per regularizer, relative L2 errors of grad u from SPH(1) and
+    SPH(2), of lap u, and max kappa(M), at t = 0.2, 0.29, 0.4, 0.5."""
+    s = summary[summary["scene"] == "taylor_green_kinematic"].dropna(subset=["t"])
+    if s.empty:
+        return pd.DataFrame()
+    s = s[np.isin(np.round(s["t"], 6), np.round(times, 6))]
+    piv = s.pivot_table(index="label", columns="t",
+                        values=["err_grad1_vx", "err_grad_vx", "err_lap_vx", "cond_max"],
+                        aggfunc="first")
+    piv.columns = [f"{name}@t={t:g}" for name, t in piv.columns]
+    order = [f"{n}@t={t:g}" for t in times
+             for n in ("err_grad1_vx", "err_grad_vx", "err_lap_vx", "cond_max")]
+    return piv[[c for c in order if c in piv.columns]]
+
+
+def observed_orders(df: pd.DataFrame, x: str, y: str, by: list[str]) -> pd.DataFrame:
+    """``log(e_k+1 / e_k) / log(x_k+1 / x_k)`` between consecutive resolutions per group."""
+    rows = []
+    for key, g in df.dropna(subset=[y]).groupby(by):
+        g = g.sort_values(x, ascending=False)
+        xs, ys = g[x].to_numpy(float), g[y].to_numpy(float)
+        for k in range(len(xs) - 1):
+            order = np.log(ys[k + 1] / ys[k]) / np.log(xs[k + 1] / xs[k])
+            rows.append({**dict(zip(by, key if isinstance(key, tuple) else (key,))),
+                         f"{x}_coarse": xs[k], f"{x}_fine": xs[k + 1], "error": y, "order": order})
+    return pd.DataFrame(rows)
+
+
+def pareto_front(cost_values, err_values) -> np.ndarray:
+    """Boolean mask of the points not dominated (no other point has <= cost and <= error with
+    one strictly smaller). NaNs are never on the front."""
+    c = np.asarray(cost_values, float)
+    e = np.asarray(err_values, float)
+    ok = np.isfinite(c) & np.isfinite(e)
+    front = np.zeros(len(c), bool)
+    for i in np.flatnonzero(ok):
+        dominated = ok & (c <= c[i]) & (e <= e[i]) & ((c < c[i]) | (e < e[i]))
+        front[i] = not dominated.any()
+    return front

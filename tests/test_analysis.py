@@ -1,0 +1,99 @@
+"""The analysis package on a real tiny sweep made by the package itself."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from analysis import build_report, collect
+from analysis.tables import pareto_front
+
+SWEEP_ARGS = ["-m", "scene=taylor_green_kinematic", "regularizer=none,adaptive,fixed_lam1e-4",
+              "scene.dx=0.1", "scene.t_end=0.3", "output.output_times=[0.1,0.2,0.29]"]
+
+
+@pytest.fixture(scope="module")
+def sweep(tmp_path_factory):
+    root = tmp_path_factory.mktemp("sweep")
+    out = subprocess.run([sys.executable, "-m", "taichi_sph2", *SWEEP_ARGS,
+                          f"hydra.sweep.dir={root}/kin"], capture_output=True, text=True,
+                         cwd=root, timeout=600)
+    assert out.returncode == 0, out.stderr[-2000:]
+    # a diverged run (tiny threshold) and an empty directory next to it
+    out = subprocess.run([sys.executable, "-m", "taichi_sph2", "scene=taylor_green_kinematic",
+                          "scene.dx=0.1", "scene.t_end=0.3", "output.diverge_threshold=0.02",
+                          f"hydra.run.dir={root}/diverged"], capture_output=True, text=True,
+                         cwd=root, timeout=600)
+    assert out.returncode == 0, out.stderr[-2000:]
+    (root / "empty").mkdir()
+    return root
+
+
+def test_collected_tables_match_each_runs_metrics(sweep):
+    runs, metrics = collect([sweep / "kin"])
+    assert len(runs) == 3
+    assert set(runs["label"]) == {"none", "adaptive", "fixed(lam=1e-04)"}
+    for _, r in runs.iterrows():
+        own = pd.read_csv(Path(r["run_dir"]) / "metrics.csv")
+        mine = metrics[metrics["run_dir"] == r["run_dir"]].reset_index(drop=True)
+        assert len(mine) == len(own)
+        assert np.allclose(mine["err_lap_vx"], own["err_lap_vx"], rtol=0, atol=0)
+        assert (mine["label"] == r["label"]).all()
+
+
+def test_report_writes_every_table_and_figure(sweep):
+    out = sweep / "report"
+    w = build_report([sweep], out, t_fields=0.29)
+    summary = pd.read_csv(out / "err_summary.csv")
+    ok = summary[summary["status"] == "ok"]
+    assert len(ok) == 3 * 3  # three ok runs x three output times
+    for _, row in ok.iterrows():
+        own = pd.read_csv(Path(row["run_dir"]) / "metrics.csv")
+        ref = own[np.isclose(own["t"], row["t"])]["err_grad_vx"].iloc[0]
+        assert row["err_grad_vx"] == pytest.approx(ref, rel=1e-12)
+    kin = pd.read_csv(out / "kinematic_table.csv", index_col=0)
+    assert {"none", "adaptive", "fixed(lam=1e-04)"} <= set(kin.index)
+    assert "err_grad1_vx@t=0.2" in kin.columns and "cond_max@t=0.29" in kin.columns
+    for key in ("fig1_taylor_green_kinematic", "fig2_taylor_green_kinematic",
+                "fig3_taylor_green_kinematic", "fig4_taylor_green_kinematic",
+                "fig5_taylor_green_kinematic"):
+        assert Path(w["figures"][key]).stat().st_size > 10_000
+    md = (out / "report.md").read_text()
+    assert "fig3_errors_taylor_green_kinematic.png" in md and "diverged" in md
+    assert (out / "report.html").stat().st_size > 50_000
+
+
+def test_figures_hold_the_expected_series(sweep):
+    from analysis.figures.timeseries import error_timeseries, n_series
+
+    runs, metrics = collect([sweep / "kin"])
+    labels = ["none", "adaptive", "fixed(lam=1e-04)"]
+    fig = error_timeseries(metrics, labels)
+    assert n_series(fig) == 2 * 3 * 2  # (L2 + max) per panel, 2 rows x 3 regularizers
+
+
+def test_diverged_run_is_reported_not_fatal(sweep):
+    runs, _ = collect([sweep])
+    d = runs[runs["run_dir"].str.endswith("diverged")].iloc[0]
+    assert d["status"] == "diverged" and d["t_fail"] is not None and d["t_fail"] < 0.3
+    res = json.loads((Path(d["run_dir"]) / "result.json").read_text())
+    assert "above" in res["info"]["reason"]
+
+
+def test_empty_directory_gives_a_clear_message(tmp_path):
+    with pytest.raises(SystemExit, match="no runs found"):
+        build_report([tmp_path], tmp_path / "r")
+    out = subprocess.run([sys.executable, "-m", "analysis", "report", str(tmp_path)],
+                         capture_output=True, text=True)
+    assert out.returncode != 0 and "no runs found" in out.stderr
+
+
+def test_pareto_front_on_a_constructed_example():
+    cost = [1.0, 2.0, 3.0, 1.5, 4.0, np.nan]
+    err = [5.0, 2.0, 1.0, 6.0, 1.0, 0.1]
+    # (1,5) (2,2) (3,1) are the front; (1.5,6) is dominated by (1,5); (4,1) by (3,1); NaN never
+    assert pareto_front(cost, err).tolist() == [True, True, True, False, False, False]
