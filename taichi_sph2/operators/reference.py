@@ -64,19 +64,17 @@ def reference_operators(positions, values, volumes, h, domain: Domain, kernel: s
 @lru_cache(maxsize=64)
 def _lattice_moment_matrix(dim: int, kernel: str, h_over_dx: float) -> np.ndarray:
     ker = make_kernel(kernel, dim)
-    m = int(np.ceil(ker.support_factor * h_over_dx)) + 1
-    axis = np.arange(-m, m + 1, dtype=np.float64)
+    # a periodic lattice of spacing 1 wide enough that no particle sees two images of another:
+    # every particle is interior, so every A_i and M_i is the lattice one
+    m = int(np.ceil(2.0 * ker.support_radius(h_over_dx))) + 1
+    axis = np.arange(m, dtype=np.float64) + 0.5
     grids = np.meshgrid(*([axis] * dim), indexing="ij")
-    pts = np.stack([g.ravel() for g in grids], axis=1)  # dx = 1, centre at index len//2
-    centre = len(pts) // 2
-    # only the centre row is needed: restrict to centre + its neighbours
-    rc = ker.support_radius(h_over_dx)
-    near = np.flatnonzero(np.linalg.norm(pts - pts[centre], axis=1) < 2 * rc + 1e-9)
-    sub = pts[near]
+    pts = np.stack([g.ravel() for g in grids], axis=1)
     res = reference_operators(
-        sub, np.zeros(len(sub)), np.ones(len(sub)), h_over_dx, Domain.from_box(dim, None), kernel
+        pts, np.zeros(len(pts)), np.ones(len(pts)), h_over_dx, Domain.from_box(dim, [float(m)] * dim),
+        kernel,
     )
-    return res["M"][int(np.flatnonzero(near == centre)[0])]
+    return res["M"][0]
 
 
 def lattice_moment_matrix(dim: int, kernel: str, h_over_dx: float) -> np.ndarray:
