@@ -12,9 +12,15 @@ class Layout(Effect):
     writes = ("layout",)
     needs_operators = True
 
-    def __init__(self, every_step: bool = True):
+    def __init__(self, every_step: bool = True, diagnostics: str = "sample_steps"):
+        if diagnostics not in ("sample_steps", "always"):
+            raise ValueError(f"effects.layout.diagnostics={diagnostics!r} is not one of "
+                             "('sample_steps', 'always')")
         self.every_step = every_step
+        self.diagnostics = diagnostics
 
     def apply(self, state, ctx):
+        """Rebuild the layout; kappa diagnostics only on metrics steps unless ``always``."""
         if ctx.ops.stateful or ctx.is_sample_step or self.every_step:
-            ctx.ops.update(state["x"], state["V"])
+            diag = self.diagnostics == "always" or ctx.is_sample_step
+            ctx.ops.update(state["x"], state["V"], diagnostics=diag)

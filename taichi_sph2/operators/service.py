@@ -48,15 +48,21 @@ def compiled_regularizer(reg):
     return _cache.setdefault(key, reg)
 
 
-def compute_layout(engine, reg, x, V, h, lam_A, domain, nl, H0, H0inv, P_prev=None):
+def compute_layout(engine, reg, x, V, h, lam_A, domain, nl, H0, H0inv, P_prev=None,
+                   diagnostics=True):
+    """Geometry and the regularized solve operator. ``diagnostics=False`` skips kappa(A_i),
+    kappa(M_i) and sigma_min (two Jacobi eigensolves per particle; left NaN)."""
     from taichi_sph2.operators.sph2 import allocate_layout
 
     N, dim = x.shape
     n = n_unknowns(dim)
     lay = allocate_layout(N, nl.capacity, dim)
     box = domain.box_array()
+    if not diagnostics:
+        for k in ("condA", "cond", "sigma_min"):
+            lay[k][:] = np.nan
     engine.geometry(
-        x, V, nl.nbr, nl.count, box, h, float(lam_A), lay["L"], lay["gwt"], lay["G"], lay["T"],
+        x, V, nl.nbr, nl.count, box, h, float(lam_A), int(diagnostics), lay["L"], lay["gwt"], lay["G"], lay["T"],
         lay["M"], lay["condA"], lay["flags"],
     )
     aux_in = np.zeros((N, n, n)) if P_prev is None else np.ascontiguousarray(P_prev)
@@ -64,7 +70,7 @@ def compute_layout(engine, reg, x, V, h, lam_A, domain, nl, H0, H0inv, P_prev=No
     engine.solve_operator(
         compiled_regularizer(reg), np.ascontiguousarray(reg.params(), dtype=np.float64),
         lay["M"], H0, H0inv, lay["R"], lay["lam"], lay["dH"], lay["cond"], lay["sigma_min"],
-        lay["flags"], aux_in, lay["aux_out"],
+        lay["flags"], aux_in, lay["aux_out"], int(diagnostics),
     )
     return lay
 
@@ -127,7 +133,7 @@ class Operators:
         """Names of the regularizer state arrays this run holds (empty without kalman)."""
         return (["kalman.P"] + [f"kalman.mean[{g}]" for g in self._means]) if self.stateful else []
 
-    def update(self, x, V):
+    def update(self, x, V, diagnostics: bool = True):
         self.x = np.ascontiguousarray(x, dtype=np.float64)
         self.V = np.ascontiguousarray(V, dtype=np.float64)
         self.nl = self.cells.build(self.x, self.engine.kernel.support_radius(self.h), self.domain,
@@ -136,7 +142,8 @@ class Operators:
         if self.stateful:
             self.reg.initialising = self._P is None
         self.layout = compute_layout(self.engine, self.reg, self.x, self.V, self.h, self.lam_A,
-                                     self.domain, self.nl, self.H0, self.H0inv, self._P)
+                                     self.domain, self.nl, self.H0, self.H0inv, self._P,
+                                     diagnostics=diagnostics)
         if self.stateful:
             self._P = self.layout["aux_out"].copy()
         self._ppe = None
@@ -163,7 +170,7 @@ class Operators:
         if self.linear:
             return self.layout["R"]
         lay = compute_layout(self.engine, self._ppe_reg, self.x, self.V, self.h, self.lam_A,
-                             self.domain, self.nl, self.H0, self.H0inv)
+                             self.domain, self.nl, self.H0, self.H0inv, diagnostics=False)
         return lay["R"]
 
     def laplacian_matrix(self, clip_negative: bool = False, kind: str = "sph2"):

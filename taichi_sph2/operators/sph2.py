@@ -70,6 +70,7 @@ class SPH2Engine:
         box: ti.types.ndarray(),
         h: ti.f64,
         lam_A: ti.f64,
+        diagnostics: ti.i32,
         L_out: ti.types.ndarray(),
         gwt_out: ti.types.ndarray(),
         G_out: ti.types.ndarray(),
@@ -103,8 +104,9 @@ class SPH2Engine:
             if not (rel > F.SINGULAR_TOL):
                 L = ti.Matrix.identity(ti.f64, d)  # fallback: uncorrected gradient
                 flag |= F.A_SINGULAR
-            smin, smax = singular_value_range(A)
-            condA_out[i] = smax / smin if smin > 0.0 else ti.math.inf
+            if diagnostics != 0:  # kappa(A_i): a Jacobi eigensolve, skipped on non-sample steps
+                smin, smax = singular_value_range(A)
+                condA_out[i] = smax / smin if smin > 0.0 else ti.math.inf
             # (2.3), (3.2), (3.3): G_i, omega_ij, S_i, T_i; M_i = S_i - T_i G_i^T
             G = ti.Matrix.zero(ti.f64, n, d)
             S = ti.Matrix.zero(ti.f64, n, n)
@@ -155,6 +157,7 @@ class SPH2Engine:
         flags_out: ti.types.ndarray(),
         aux_in: ti.types.ndarray(),
         aux_out: ti.types.ndarray(),
+        diagnostics: ti.i32,
     ):
         """``R_i`` from the regularizer policy, plus ``lam_i``, ``||M_i - H0||_F``, kappa(M_i)."""
         n = ti.static(self.n)
@@ -170,9 +173,10 @@ class SPH2Engine:
                     R_out[i, m, l] = R[m, l]
             lam_out[i] = lam
             dH_out[i] = (M - H0).norm()
-            smin, smax = singular_value_range(M)
-            smin_out[i] = smin
-            cond_out[i] = smax / smin if smin > 0.0 else ti.math.inf
+            if diagnostics != 0:
+                smin, smax = singular_value_range(M)
+                smin_out[i] = smin
+                cond_out[i] = smax / smin if smin > 0.0 else ti.math.inf
 
     # -- fields (per layout, any number of fields) ------------------------------------------
     @ti.kernel
