@@ -76,8 +76,39 @@ def build_report(paths, out_dir, t_fields: float = 0.29, t_cost: float | None = 
         _field_figures(runs, out, t_fields, written)
         _cost_figure(runs, summary, out, t_cost, error, written)
         _convergence(runs, summary, out, written)
+    _oracle(runs, summary, out, written)
     _markdown(runs, out, written)
     return written
+
+
+def _oracle(runs, summary, out, written):
+    from analysis.oracle import oracle_table, worst_ratio
+
+    for err in ("err_grad_vx", "err_lap_vx"):
+        tab = oracle_table(runs, summary, err)
+        if tab.empty or tab["label"].nunique() < 2:
+            continue
+        _csv(tab, out / f"oracle_{err}.csv", written, f"oracle_{err}",
+             f"Ratio of every regularizer's {err} to the best fixed lambda chosen afterwards "
+             "(the oracle), per case and output time.")
+        _csv(worst_ratio(tab), out / f"oracle_worst_{err}.csv", written, f"oracle_worst_{err}",
+             f"Worst and median ratio to the oracle over all cases and times ({err}).")
+        fig, ax = style.plt.subplots(figsize=(6, 3.6))
+        for label, g in tab.groupby("label"):
+            if label.startswith("fixed"):
+                continue
+            g = g.sort_values("t")
+            for case, gc in g.groupby("case"):
+                ax.semilogy(gc["t"], gc["ratio"], marker=".", color=style.colour(label),
+                            label=label if case == g["case"].iloc[0] else None, lw=1)
+        ax.axhline(1.0, color="k", lw=0.8)
+        ax.axhline(1.2 if "lap" in err else 1.1, color="k", ls="--", lw=0.8, label="goal")
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel(f"{err} / oracle")
+        ax.legend(fontsize=6, ncol=2)
+        fig.tight_layout()
+        _png(fig, out / f"fig7_oracle_{err}.png", written, f"fig7_oracle_{err}",
+             f"Ratio of {err} to the per-time best fixed lambda (1 = oracle, dashed = goal).")
 
 
 def _csv(df, path, written, key, note):

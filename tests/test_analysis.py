@@ -97,3 +97,25 @@ def test_pareto_front_on_a_constructed_example():
     err = [5.0, 2.0, 1.0, 6.0, 1.0, 0.1]
     # (1,5) (2,2) (3,1) are the front; (1.5,6) is dominated by (1,5); (4,1) by (3,1); NaN never
     assert pareto_front(cost, err).tolist() == [True, True, True, False, False, False]
+
+
+def test_oracle_ratios_on_a_constructed_table():
+    from analysis.oracle import case_key, oracle_table, worst_ratio
+
+    assert case_key("regularizer=fixed regularizer.lam=0.1 scene.k=3") == "scene.k=3"
+    runs = pd.DataFrame({"run_dir": list("abcd"), "overrides": [
+        "regularizer=fixed_lam1e-4", "regularizer=fixed_lam1e-2", "regularizer=none",
+        "regularizer=adaptive"]})
+    summary = pd.DataFrame({
+        "run_dir": list("abcd") * 2, "t": [0.1] * 4 + [0.2] * 4,
+        "label": ["fixed(lam=1e-04)", "fixed(lam=1e-02)", "none", "adaptive"] * 2,
+        "regularizer": ["fixed", "fixed", "none", "adaptive"] * 2,
+        "lam": [1e-4, 1e-2, np.nan, np.nan] * 2,
+        "err_lap_vx": [1.0, 2.0, 0.5, 3.0, 4.0, 1.0, 8.0, 1.5]})
+    tab = oracle_table(runs, summary, "err_lap_vx")
+    r = tab.set_index(["t", "label"])["ratio"]
+    assert r[(0.1, "none")] == 0.5 and r[(0.1, "adaptive")] == 3.0
+    assert r[(0.2, "none")] == 8.0 and r[(0.2, "adaptive")] == 1.5
+    assert tab[tab["t"] == 0.2]["oracle_lam"].iloc[0] == 1e-2
+    w = worst_ratio(tab).set_index("label")
+    assert w.loc["none", "worst_ratio"] == 8.0 and w.loc["none", "t"] == 0.2

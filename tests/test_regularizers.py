@@ -187,3 +187,19 @@ def test_data_driven_regularizers_are_exact_on_quadratics_and_react_to_noise(dis
     inner = np.all(np.abs(c) < 0.5 - 3 * DX, axis=1)
     assert np.abs(r.hessian[inner, :, :, 0] - Q).max() < 1e-6
     assert np.median(r.lam_fields[inner, 1]) > 100 * max(np.median(r.lam_fields[inner, 0]), 1e-12)
+
+
+def test_conditioning_rule_limits(perfect, disordered):
+    """lambda = 0 on the lattice (sigma_min(M) = sigma_0); the cap (tau sigma_0)^2 / 4 as M turns
+    singular; equal to the formula elsewhere."""
+    on = _run(perfect, "conditioning")
+    assert np.abs(on.lam).max() < 1e-15
+    r = _run(disordered, "conditioning", tau=0.9)
+    s0 = np.linalg.svd(r.H0, compute_uv=False).min()
+    smin = np.linalg.svd(r.M, compute_uv=False)[:, -1]
+    expected = np.maximum((0.9 * s0) ** 2 - smin**2, 0.0) / 4
+    assert np.allclose(r.lam, expected, rtol=1e-8, atol=1e-14)
+    line = _near_singular_layouts()["squeezed"]
+    rs = _run(line, "conditioning", box=None, tau=0.5)
+    assert rs.lam.max() <= (0.5 * s0) ** 2 / 4 + 1e-15
+    assert rs.lam.max() > 0.9 * (0.5 * s0) ** 2 / 4

@@ -48,6 +48,7 @@ class RegularizerConf:
     p0: Optional[float] = None
     kappa_ratio: Optional[float] = None
     eps: Optional[float] = None
+    tau: Optional[float] = None
     n_iter: Optional[int] = None
     n_grid: Optional[int] = None
 

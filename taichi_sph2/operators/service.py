@@ -27,6 +27,8 @@ def lattice_operator(reg, dim: int, kernel: str, h_over_dx: float):
         H0 = lattice_moment_matrix(dim, kernel, h_over_dx)
     if hasattr(reg, "kappa_h0"):
         reg.kappa_h0 = float(np.linalg.cond(H0))
+    if hasattr(reg, "sigma0"):
+        reg.sigma0 = float(np.linalg.svd(H0, compute_uv=False).min())
     return H0, np.linalg.inv(H0)
 
 

@@ -5,6 +5,7 @@
 
 from taichi_sph2.regularizers.base import Regularizer
 from taichi_sph2.regularizers.adaptive import AdaptiveBayes
+from taichi_sph2.regularizers.conditioning import ConditioningRidge
 from taichi_sph2.regularizers.det_blend import DeterminantBlend
 from taichi_sph2.regularizers.evidence import EvidenceMaximisation
 from taichi_sph2.regularizers.fixed import FixedRidge
@@ -16,7 +17,8 @@ from taichi_sph2.regularizers.tsvd import TruncatedSVD
 REGULARIZERS: dict[str, type[Regularizer]] = {
     cls.name: cls
     for cls in (NoRegularization, FixedRidge, AdaptiveBayes, KalmanHistory, TruncatedSVD,
-                DeterminantBlend, EvidenceMaximisation, GeneralisedCrossValidation)
+                DeterminantBlend, EvidenceMaximisation, GeneralisedCrossValidation,
+                ConditioningRidge)
 }
 
 

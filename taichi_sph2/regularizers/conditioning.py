@@ -1,0 +1,51 @@
+"""``conditioning``: lambda from the conditioning of M_i relative to the lattice, instead of
+from ||dH|| (issue #9 candidate).
+
+Why: ||H_i - H0||_F measures disorder, not ill-conditioning -- a rotated or mildly disordered
+stencil has a large ||dH|| but a well-posed inverse, and the paper's rule then shrinks a
+Hessian that needed no help. What a ridge controls is noise amplification: for a singular
+value sigma the Tikhonov solution amplifies by ``sigma / (sigma^2 + lam)``, whose maximum over
+sigma is ``1 / (2 sqrt(lam))``. Asking that no mode be amplified more than ``1 / (tau sigma_0)``
+(sigma_0 = sigma_min(H0), the lattice's own smallest singular value) where the stencil is worse
+than ``tau`` times the lattice gives
+
+    lam_i = max(0, (tau sigma_0)^2 - sigma_min(M_i)^2) / 4 ,
+
+zero on the lattice and wherever sigma_min(M_i) >= tau sigma_0, at most (tau sigma_0)^2 / 4 as
+M_i turns singular. The default prior is the operator prior x_bar = H0^-1 y (formulation
+§6.5.1), so the shrinkage goes towards the lattice operator, not towards a zero Hessian.
+Linear in y. Limits (tested): lam = 0 on the lattice; lam -> (tau sigma_0)^2 / 4 on singular M.
+"""
+
+import numpy as np
+import taichi as ti
+
+from taichi_sph2.linalg.dense import singular_value_range
+from taichi_sph2.regularizers.base import RidgeFamily, check_options
+
+
+@ti.data_oriented
+class ConditioningRidge(RidgeFamily):
+    name = "conditioning"
+    option_keys = ("tau", "gamma", "prior")
+
+    def __init__(self, dim: int, tau: float = 0.5, gamma: str = "identity",
+                 prior: str = "operator", **extra):
+        check_options(self.name, extra, ())
+        super().__init__(dim, gamma=gamma, prior=prior)
+        if not (np.isfinite(tau) and tau > 0):
+            raise ValueError(f"regularizer.tau={tau} must be > 0")
+        self.tau = float(tau)
+        self.sigma0 = None  # set by the caller from H0 (lattice_operator)
+
+    def params(self) -> np.ndarray:
+        if self.sigma0 is None:
+            raise RuntimeError("ConditioningRidge.sigma0 must be set from H0 before use")
+        return np.array([self.tau * self.sigma0])
+
+    @ti.func
+    def operator(self, i, M, H0, H0inv, p: ti.template(), aux_in: ti.template(), aux_out: ti.template()):
+        smin, _ = singular_value_range(M)
+        lam = ti.max(p[0] * p[0] - smin * smin, 0.0) / 4.0
+        R, singular = self.tikhonov(M, lam, H0inv)
+        return R, lam, singular
