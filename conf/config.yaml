@@ -27,3 +27,4 @@ hydra:
     env_set:
       TI_SKIP_VERSION_CHECK: "ON"
       ENABLE_TAICHI_HEADER_PRINT: "0"
+      OPENBLAS_NUM_THREADS: "1"

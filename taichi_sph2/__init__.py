@@ -6,6 +6,12 @@ loaded lazily (PEP 562).
 
 from __future__ import annotations
 
+import os
+
+# Taichi runs its own thread pool; a threaded BLAS competing with it slowed the pressure
+# solve 6x on 2 cores. Only effective if NumPy is not imported yet (the CLI imports us first).
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 __version__ = "0.1.0"
 
 __all__ = ["evaluate_operators", "OperatorResult", "__version__"]
