@@ -92,6 +92,8 @@ inverse alone; regularization delays it by ~0.03 s at most.
 ## Dynamic ISPH with PS-A shifting (`scene=taylor_green_shifted`, not in the paper)
 
 {dynamic(shift, (0.29, 0.5, 1.0))}
+
+![shifted](figures/fig3_errors_taylor_green_shifted.png)
 """)
 
 
