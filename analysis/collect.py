@@ -39,11 +39,21 @@ def _get(cfg, path):
     return cfg
 
 
-def label_of(regularizer, lam, options=None) -> str:
-    """``fixed(lam=1e-04)`` for the fixed ridge, the name otherwise (plus non-default options)."""
+def label_of(regularizer, lam, overrides=()) -> str:
+    """``fixed(lam=1e-04)`` for the fixed ridge; otherwise the regularizer group option chosen
+    on the command line (``conditioning_tau0.25``) or the name, plus any ``regularizer.key=v``
+    overrides, e.g. ``adaptive(kappa_lambda=3)``."""
     if regularizer == "fixed" and lam is not None and not pd.isna(lam):
         return f"fixed(lam={lam:.0e})"
-    return str(regularizer)
+    choice = str(regularizer)
+    extra = []
+    for ov in overrides or ():
+        key, _, val = ov.lstrip("+~").partition("=")
+        if key == "regularizer" and val:
+            choice = val
+        elif key.startswith("regularizer."):
+            extra.append(f"{key.split('.', 1)[1]}={val}")
+    return choice + (f"({', '.join(extra)})" if extra else "")
 
 
 def load_run(run: Path) -> tuple[dict, pd.DataFrame | None]:
@@ -72,7 +82,7 @@ def load_run(run: Path) -> tuple[dict, pd.DataFrame | None]:
     row["wall_loop_s"] = info.get("wall_loop_s")
     for name, w in (info.get("wall_per_effect_s") or {}).items():
         row[f"wall_{name}_s"] = w
-    row["label"] = label_of(row["regularizer"], row["lam"])
+    row["label"] = label_of(row["regularizer"], row["lam"], overrides)
     metrics = None
     if (run / "metrics.csv").exists():
         try:

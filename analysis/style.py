@@ -8,6 +8,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 BASE_COLOURS = {
     "none": "#000000", "adaptive": "#d62728", "kalman": "#9467bd", "tsvd": "#8c564b",
     "det_blend": "#e377c2", "evidence": "#17becf", "gcv": "#bcbd22",
+    "conditioning": "#2ca02c", "conditioning_tau0.25": "#98df8a",
+    "adaptive_operator_prior": "#ff9896",
 }
 FIXED_CMAP = plt.get_cmap("Blues")
 
@@ -18,7 +20,8 @@ def colour(label: str, lam=None) -> str:
 
         lv = np.log10(lam) if lam and lam > 0 else -4
         return FIXED_CMAP(0.35 + 0.6 * (lv + 6) / 5)
-    return BASE_COLOURS.get(label.split("(")[0], "#7f7f7f")
+    base = label.split("(")[0]
+    return BASE_COLOURS.get(base, BASE_COLOURS.get(base.split("_")[0], "#7f7f7f"))
 
 
 def apply() -> None:

@@ -18,7 +18,8 @@ def err_summary(runs: pd.DataFrame, metrics: pd.DataFrame, times=PAPER_TIMES) ->
     runs without a row at a time (diverged earlier, interrupted) get a row with status only."""
     cols = [c for c in metrics.columns if c.startswith(("err_", "e_grad", "e_lap", "lam_", "cond_",
                                                         "dH_", "ppe_", "linf", "l1", "p_l1"))]
-    m = _at_times(metrics, times)
+    # the runs' own output times (flag written by the runner); fixed times as a fallback
+    m = metrics[metrics["output"].astype(bool)] if "output" in metrics else _at_times(metrics, times)
     keep = ["run_dir", "t"] + cols
     out = runs[["run_dir", "label", "regularizer", "lam", "scene", "dx", "status", "t_fail"]].merge(
         m[keep] if len(m) else pd.DataFrame(columns=keep), on="run_dir", how="left")

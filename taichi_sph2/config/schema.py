@@ -49,6 +49,7 @@ class RegularizerConf:
     kappa_ratio: Optional[float] = None
     eps: Optional[float] = None
     tau: Optional[float] = None
+    strength: Optional[float] = None
     n_iter: Optional[int] = None
     n_grid: Optional[int] = None
 

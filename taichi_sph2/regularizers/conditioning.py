@@ -12,7 +12,14 @@ than ``tau`` times the lattice gives
     lam_i = max(0, (tau sigma_0)^2 - sigma_min(M_i)^2) / 4 ,
 
 zero on the lattice and wherever sigma_min(M_i) >= tau sigma_0, at most (tau sigma_0)^2 / 4 as
-M_i turns singular. The default prior is the operator prior x_bar = H0^-1 y (formulation
+M_i turns singular. The threshold and the strength can be set apart (``strength``, default
+tau^2 / 4 which gives the formula above):
+
+    lam_i = strength sigma_0^2 max(0, 1 - sigma_min(M_i)^2 / (tau sigma_0)^2) .
+
+A low threshold leaves stencils that are disordered but well-posed alone (late times of the
+Taylor-Green vortex), a strength above tau^2/4 still damps the breakdown, where sigma_min
+collapses by orders of magnitude (issue #9 study, docs/automatic_regularizer.md). The default prior is the operator prior x_bar = H0^-1 y (formulation
 §6.5.1), so the shrinkage goes towards the lattice operator, not towards a zero Hessian.
 Linear in y. Limits (tested): lam = 0 on the lattice; lam -> (tau sigma_0)^2 / 4 on singular M.
 """
@@ -27,25 +34,29 @@ from taichi_sph2.regularizers.base import RidgeFamily, check_options
 @ti.data_oriented
 class ConditioningRidge(RidgeFamily):
     name = "conditioning"
-    option_keys = ("tau", "gamma", "prior")
+    option_keys = ("tau", "strength", "gamma", "prior")
 
-    def __init__(self, dim: int, tau: float = 0.5, gamma: str = "identity",
-                 prior: str = "operator", **extra):
+    def __init__(self, dim: int, tau: float = 0.1, strength: float | None = None,
+                 gamma: str = "identity", prior: str = "operator", **extra):
         check_options(self.name, extra, ())
         super().__init__(dim, gamma=gamma, prior=prior)
         if not (np.isfinite(tau) and tau > 0):
             raise ValueError(f"regularizer.tau={tau} must be > 0")
+        strength = tau * tau / 4.0 if strength is None else float(strength)
+        if not (np.isfinite(strength) and strength >= 0):
+            raise ValueError(f"regularizer.strength={strength} must be >= 0")
         self.tau = float(tau)
+        self.strength = strength
         self.sigma0 = None  # set by the caller from H0 (lattice_operator)
 
     def params(self) -> np.ndarray:
         if self.sigma0 is None:
             raise RuntimeError("ConditioningRidge.sigma0 must be set from H0 before use")
-        return np.array([self.tau * self.sigma0])
+        return np.array([self.tau * self.sigma0, self.strength * self.sigma0**2])
 
     @ti.func
     def operator(self, i, M, H0, H0inv, p: ti.template(), aux_in: ti.template(), aux_out: ti.template()):
         smin, _ = singular_value_range(M)
-        lam = ti.max(p[0] * p[0] - smin * smin, 0.0) / 4.0
+        lam = p[1] * ti.max(1.0 - smin * smin / (p[0] * p[0]), 0.0)
         R, singular = self.tikhonov(M, lam, H0inv)
         return R, lam, singular
