@@ -185,14 +185,10 @@ class Operators:
             N = len(self.x)
             a = np.zeros((N, self.nl.capacity))
             diag = np.zeros(N)
-            if kind == "classical":
-                self.engine.classical_coefficients(
-                    self.x, self.V, self.nl.nbr, self.nl.count, self.domain.box_array(), self.h,
-                    a, diag)
-            else:
-                self.engine.laplacian_coefficients(
-                    self.x, self.V, self.nl.nbr, self.nl.count, self.domain.box_array(),
-                    self.layout["gwt"], self.layout["T"], self._ppe_solve_operator(), a, diag)
+            R = self._ppe_solve_operator() if kind == "sph2" else self.layout["R"]
+            self.engine.laplacian_coefficients(
+                kind, self.x, self.V, self.nl.nbr, self.nl.count, self.domain.box_array(),
+                self.h, self.layout["gwt"], self.layout["T"], R, a, diag)
             if clip_negative:
                 a = np.maximum(a, 0.0)
                 diag = -a.sum(axis=1)

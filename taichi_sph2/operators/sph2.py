@@ -269,19 +269,26 @@ class SPH2Engine:
     @ti.kernel
     def laplacian_coefficients(
         self,
+        kind: ti.template(),
         x: ti.types.ndarray(),
         V: ti.types.ndarray(),
         nbr: ti.types.ndarray(),
         count: ti.types.ndarray(),
         box: ti.types.ndarray(),
+        h: ti.f64,
         gwt_in: ti.types.ndarray(),
         T_in: ti.types.ndarray(),
         R_in: ti.types.ndarray(),
         a_out: ti.types.ndarray(),
         diag_out: ti.types.ndarray(),
     ):
-        """``a_ij = (R_i^T c) . b_ij`` with ``b_ij = 2 (omega_ij s_ij - V_j T_i grad~w_ij)``
-        (5.2)-(5.3), so that ``<lap p>_i = sum_j a_ij (p_j - p_i)``; ``diag_i = -sum_j a_ij``."""
+        """Pair coefficients of ``<lap p>_i = sum_j a_ij (p_j - p_i)``; ``diag_i = -sum_j a_ij``.
+
+        * ``kind = "sph2"``: ``a_ij = (R_i^T c) . b_ij``, ``b_ij = 2 (omega_ij s_ij - V_j T_i grad~w_ij)``
+          (formulation (5.2)-(5.3)), the SPH(2) Laplacian with the regularized solve operator;
+        * ``kind = "classical"``: ``a_ij = 2 V_j r_ij . grad w_ij / r_ij^2`` (§3.5), always >= 0
+          (an M-matrix), not consistent on disorder.
+        """
         d = ti.static(self.dim)
         n = ti.static(self.n)
         bx = self._box(box)
@@ -294,38 +301,13 @@ class SPH2Engine:
             for k in range(cnt):
                 j = nbr[i, k]
                 r = self._rij(x, i, j, bx)
-                gwt = self._vec3(gwt_in, i, k)
-                omega = V[j] * r.dot(gwt) / r.norm_sqr() ** 2
-                b = 2.0 * (omega * self._s(r) - V[j] * (T @ gwt))
-                a = z.dot(b)
-                a_out[i, k] = a
-                diag -= a
-            for k in range(cnt, nbr.shape[1]):
-                a_out[i, k] = 0.0
-            diag_out[i] = diag
-
-    @ti.kernel
-    def classical_coefficients(
-        self,
-        x: ti.types.ndarray(),
-        V: ti.types.ndarray(),
-        nbr: ti.types.ndarray(),
-        count: ti.types.ndarray(),
-        box: ti.types.ndarray(),
-        h: ti.f64,
-        a_out: ti.types.ndarray(),
-        diag_out: ti.types.ndarray(),
-    ):
-        """Classical (SUM) Laplacian coefficients ``a_ij = 2 V_j r_ij . grad w_ij / r_ij^2``
-        (formulation §3.5): always >= 0 (an M-matrix), not consistent on disorder."""
-        bx = self._box(box)
-        for i in range(x.shape[0]):
-            cnt = ti.min(count[i], nbr.shape[1])
-            diag = 0.0
-            for k in range(cnt):
-                j = nbr[i, k]
-                r = self._rij(x, i, j, bx)
-                a = 2.0 * V[j] * r.dot(self._grad_w(r, h)) / r.norm_sqr()
+                a = 0.0
+                if ti.static(kind == "classical"):
+                    a = 2.0 * V[j] * r.dot(self._grad_w(r, h)) / r.norm_sqr()
+                else:
+                    gwt = self._vec3(gwt_in, i, k)
+                    omega = V[j] * r.dot(gwt) / r.norm_sqr() ** 2
+                    a = z.dot(2.0 * (omega * self._s(r) - V[j] * (T @ gwt)))
                 a_out[i, k] = a
                 diag -= a
             for k in range(cnt, nbr.shape[1]):

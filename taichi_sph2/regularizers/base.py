@@ -21,7 +21,7 @@ Shared options (their Hydra keys are the same):
 import numpy as np
 import taichi as ti
 
-from taichi_sph2.linalg.dense import gauss_jordan
+from taichi_sph2.linalg.dense import gauss_jordan, sym_eig
 from taichi_sph2.operators.flags import SINGULAR_TOL
 
 
@@ -112,3 +112,26 @@ def check_options(name: str, options: dict, allowed: tuple[str, ...]) -> None:
         raise ValueError(
             f"regularizer {name!r} got unknown option(s) {unknown}; allowed: {sorted(allowed)}"
         )
+
+
+class DataDriven(Regularizer):
+    """Base of the per-field, data-driven regularizers (evidence, GCV): they choose lambda from
+    the over-determined per-neighbour system in ``solve_data``. Being nonlinear in y, they give
+    the full inverse as their linear solve operator (used by the pressure solve)."""
+
+    data_driven = True
+
+    @ti.func
+    def operator(self, i, M, H0, H0inv, p: ti.template(), aux_in: ti.template(), aux_out: ti.template()):
+        R, singular = self.direct(M, H0inv)
+        return R, 0.0, singular
+
+    @ti.func
+    def spectrum(self, PtP, Ptt):
+        """``(l, V, z)``: eigen-decomposition ``Phi^T Phi = V diag(l) V^T`` (l clipped at 0)
+        and ``z = V^T Phi^T t``."""
+        ell, Vm = sym_eig(PtP)
+        z = Vm.transpose() @ Ptt
+        for k in ti.static(range(self.n)):
+            ell[k] = ti.max(ell[k], 0.0)
+        return ell, Vm, z

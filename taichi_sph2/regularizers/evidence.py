@@ -16,16 +16,14 @@ full inverse is used instead (``operator``).
 import numpy as np
 import taichi as ti
 
-from taichi_sph2.linalg.dense import sym_eig
-from taichi_sph2.regularizers.base import Regularizer, check_options
+from taichi_sph2.regularizers.base import DataDriven, check_options
 
 TINY = 1e-300
 
 
 @ti.data_oriented
-class EvidenceMaximisation(Regularizer):
+class EvidenceMaximisation(DataDriven):
     name = "evidence"
-    data_driven = True
     option_keys = ("n_iter", "lam_min", "lam_max")
 
     def __init__(self, dim: int, n_iter: int = 30, lam_min: float = 0.0, lam_max: float = 1.0,
@@ -42,18 +40,11 @@ class EvidenceMaximisation(Regularizer):
         return np.array([float(self.n_iter), self.lam_min, self.lam_max])
 
     @ti.func
-    def operator(self, i, M, H0, H0inv, p: ti.template(), aux_in: ti.template(), aux_out: ti.template()):
-        R, singular = self.direct(M, H0inv)
-        return R, 0.0, singular
-
-    @ti.func
     def solve_data(self, PtP, Ptt, tt, N, p: ti.template()):
         n = ti.static(self.n)
-        ell, Vm = sym_eig(PtP)
-        z = Vm.transpose() @ Ptt
+        ell, Vm, z = self.spectrum(PtP, Ptt)
         scale = 0.0
         for k in ti.static(range(n)):
-            ell[k] = ti.max(ell[k], 0.0)
             scale += ell[k]
         alpha = 1e-3 * scale / n + TINY
         beta = 1.0

@@ -14,14 +14,12 @@ the full inverse is used (``operator``).
 import numpy as np
 import taichi as ti
 
-from taichi_sph2.linalg.dense import sym_eig
-from taichi_sph2.regularizers.base import Regularizer, check_options
+from taichi_sph2.regularizers.base import DataDriven, check_options
 
 
 @ti.data_oriented
-class GeneralisedCrossValidation(Regularizer):
+class GeneralisedCrossValidation(DataDriven):
     name = "gcv"
-    data_driven = True
     option_keys = ("lam_min", "lam_max", "n_grid")
 
     def __init__(self, dim: int, lam_min: float = 1e-10, lam_max: float = 1.0, n_grid: int = 41,
@@ -38,17 +36,9 @@ class GeneralisedCrossValidation(Regularizer):
         return np.array([np.log(self.lam_min), np.log(self.lam_max), float(self.n_grid)])
 
     @ti.func
-    def operator(self, i, M, H0, H0inv, p: ti.template(), aux_in: ti.template(), aux_out: ti.template()):
-        R, singular = self.direct(M, H0inv)
-        return R, 0.0, singular
-
-    @ti.func
     def solve_data(self, PtP, Ptt, tt, N, p: ti.template()):
         n = ti.static(self.n)
-        ell, Vm = sym_eig(PtP)
-        z = Vm.transpose() @ Ptt
-        for k in ti.static(range(n)):
-            ell[k] = ti.max(ell[k], 0.0)
+        ell, Vm, z = self.spectrum(PtP, Ptt)
         Nf = ti.cast(N, ti.f64)
         n_grid = ti.cast(p[2], ti.i32)
         best = ti.math.inf

@@ -1,0 +1,105 @@
+"""PySPH side by side (issue #8): its ``taylor_green`` example (schemes edac and isph, N = 1600,
+OpenMP off and on) and this package's dynamic ISPH Taylor-Green, timed in the same run.
+
+    python3 -m venv /tmp/peer-venv && /tmp/peer-venv/bin/pip install pysph==1.0b2 h5py matplotlib scipy
+    python benchmarks/pysph_side_by_side.py --pysph /tmp/peer-venv/bin/pysph [--tf 0.1]
+
+Matched physics (shared/docs/peers.md §6): PySPH's box is [0,1]^2 with 2 x 2 cells of size
+1/2; ours is [-1,1]^2 with cells of size 1, U = 1, nu = 1e-3, i.e. a cell Reynolds number of
+1000, which is PySPH's ``--re 2000``; both at 40 x 40 = 1600 particles. Reported: microseconds
+per particle-step of the solver loop (PySPH's "Run took"; ours: the run loop minus the first,
+compiling step) and the PySPH-compatible l1 (speed), linf (max-speed decay) and p_l1 at t_f.
+"""
+
+import argparse
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+
+def run_pysph(exe, scheme, openmp, tf, nx, workdir):
+    out = Path(workdir) / f"{scheme}_{'omp' if openmp else 'serial'}"
+    env = {**os.environ, "HOME": str(workdir), "MPLCONFIGDIR": str(Path(workdir) / "mpl"),
+           "OMP_NUM_THREADS": "2" if openmp else "1"}
+    cmd = [exe, "run", "taylor_green", "--scheme", scheme, "--nx", str(nx), "--re", "2000",
+           "--tf", str(tf), "-d", str(out), "--pfreq", "1000000"] + (["--openmp"] if openmp else [])
+    t = time.perf_counter()
+    p = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=1800)
+    wall = time.perf_counter() - t
+    took = re.search(r"Run took:\s*([0-9.]+)", p.stdout + p.stderr)
+    res = np.load(out / "results.npz") if (out / "results.npz").exists() else None
+    # the last output file is written at the final iteration: taylor_green_<iteration>.hdf5
+    iters = [int(f.stem.rsplit("_", 1)[1]) for f in out.glob("taylor_green_*.hdf5")]
+    steps = max(iters) if iters else None
+    row = dict(code="PySPH 1.0b2", scheme=scheme, openmp=openmp, wall_s=wall,
+               loop_s=float(took.group(1)) if took else np.nan, steps=steps, rc=p.returncode)
+    if res is not None:
+        row.update(l1=float(res["l1"][-1]), linf=float(res["linf"][-1]),
+                   p_l1=float(res["p_l1"][-1]) if "p_l1" in res else np.nan, t=float(res["t"][-1]))
+    if p.returncode != 0:
+        row["error"] = (p.stderr or p.stdout)[-500:]
+    return row
+
+
+def run_ours(tf, threads, workdir):
+    out = Path(workdir) / f"ours_{threads}"
+    env = {**os.environ, "TI_SKIP_VERSION_CHECK": "ON"}
+    t = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "taichi_sph2", f"scene.t_end={tf}",
+                    f"runtime.cpu_max_num_threads={threads}", "output.snapshots=false",
+                    f"hydra.run.dir={out}"], env=env, check=True, capture_output=True)
+    wall = time.perf_counter() - t
+    m = pd.read_csv(out / "metrics.csv")
+    last = m.iloc[-1]
+    steps = int(last["step"])
+    loop = float(last["wall_total_s"] - last["wall_first_step_s"])
+    return dict(code="taichi_sph2", scheme="ISPH SPH(2), FI", openmp=threads > 1, wall_s=wall,
+                loop_s=loop, steps=steps, l1=float(last["l1"]), linf=float(last["linf"]),
+                p_l1=float(last.get("p_l1", np.nan)), t=float(last["t"]), rc=0)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--pysph", default="/tmp/peer-venv/bin/pysph")
+    ap.add_argument("--tf", type=float, default=0.1)
+    ap.add_argument("--nx", type=int, default=40)
+    args = ap.parse_args()
+    N = args.nx**2
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for threads in (1, 2):
+            rows.append(run_ours(args.tf, threads, tmp))
+        for scheme in ("edac", "isph"):
+            for openmp in (False, True):
+                rows.append(run_pysph(args.pysph, scheme, openmp, args.tf, args.nx, tmp))
+    df = pd.DataFrame(rows)
+    df["us_per_particle_step"] = 1e6 * df["loop_s"] / (N * df["steps"].astype(float))
+    ours = df[df["code"] == "taichi_sph2"].set_index("openmp")["us_per_particle_step"]
+    df["ratio_to_ours_same_threads"] = [r / ours[o] for r, o in zip(df["us_per_particle_step"], df["openmp"])]
+    with open("/proc/loadavg") as fh:
+        load = fh.read().split()[:3]
+    print(f"# {time.strftime('%Y-%m-%d %H:%M')}, N = {N}, t_f = {args.tf} s, load average {' '.join(load)}")
+    cols = ["code", "scheme", "openmp", "steps", "loop_s", "us_per_particle_step",
+            "ratio_to_ours_same_threads", "l1", "linf", "p_l1", "t"]
+    print(df[cols].to_markdown(index=False, floatfmt=".3g") if _tab() else df[cols].to_string())
+    for _, r in df[df["rc"] != 0].iterrows():
+        print(f"\n{r['scheme']} openmp={r['openmp']} failed: {r.get('error')}")
+
+
+def _tab():
+    try:
+        import tabulate  # noqa: F401
+        return True
+    except ImportError:
+        return False
+
+
+if __name__ == "__main__":
+    main()
