@@ -155,3 +155,10 @@ def test_bad_config_is_rejected_before_any_work(tmp_path):
         with pytest.raises(ValueError, match=match):
             build_spec(compose_cfg(ov))
     assert not any(tmp_path.iterdir())
+
+
+def test_pipeline_rejects_reading_a_field_only_a_later_effect_writes():
+    effects = [make_effect("layout"), make_effect("pressure_correction"), make_effect("viscosity"),
+               make_effect("pressure_projection")]
+    with pytest.raises(ValueError, match="'pressure_correction' reads 'u_star'.*writers: \\['viscosity'\\]"):
+        Pipeline(effects, provided=("x", "V", "u"))

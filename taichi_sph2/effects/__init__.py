@@ -2,8 +2,8 @@
 
 A scene's config names its effects in order; :class:`~taichi_sph2.effects.base.Pipeline`
 checks at build time that every field an effect reads is written by the scene's initial state
-or an earlier effect (or, for fields carried between steps, by a later one), allocates only the
-fields the named effects write, and times every effect.
+or an earlier effect, allocates only the fields the named effects write, and times every
+effect.
 """
 
 from taichi_sph2.effects.base import Effect, ParticleState, Pipeline, StepContext

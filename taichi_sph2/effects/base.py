@@ -67,7 +67,11 @@ class Effect:
 
 
 class Pipeline:
-    """Ordered effects with a build-time read/write check and per-effect timing."""
+    """Ordered effects with a build-time read/write check and per-effect timing.
+
+    A field an effect reads must come from the scene's initial state or an earlier effect of
+    the same step; a field carried between steps (u, written by the corrector and read by the
+    viscous predictor) is therefore part of the initial state."""
 
     def __init__(self, effects: list[Effect], provided: tuple[str, ...]):
         self.effects = effects
@@ -76,7 +80,6 @@ class Pipeline:
 
     def check(self, provided) -> None:
         available = set(provided)
-        written_later = {f for e in self.effects for f in e.writes}
         names = [e.name for e in self.effects]
         if len(set(names)) != len(names):
             raise ValueError(f"effects: an effect is listed twice in {names}")
@@ -84,8 +87,6 @@ class Pipeline:
             for f in e.reads:
                 if f in available:
                     continue
-                if f in written_later and f != "layout" and f not in ("grad_u", "lap_u"):
-                    continue  # carried from the previous step (e.g. u written by a corrector)
                 writers = [o.name for o in self.effects if f in o.writes]
                 raise ValueError(
                     f"effects: {e.name!r} reads {f!r}, but neither the scene nor an earlier "
