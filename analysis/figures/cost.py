@@ -14,8 +14,8 @@ def accuracy_vs_cost(points, error: str, cost: str = "wall_per_step_s"):
     front = pareto_front(p[cost], p[error])
     for (_, r), on in zip(p.iterrows(), front):
         marker = "o" if r["status"] == "ok" else "x"
-        ax.loglog(r[cost], r[error] if np.isfinite(r[error]) else np.nan, marker, ms=7,
-                  color=colour(r["label"], r.get("lam")), label=r["label"])
+        ax.loglog(r[cost], r[error] if np.isfinite(r[error]) else np.nan, marker, ms=9 if on else 6,
+                  mec="k" if on else None, color=colour(r["label"], r.get("lam")), label=r["label"])
     fp = p[front].sort_values(cost)
     ax.loglog(fp[cost], fp[error], "k--", lw=0.8, label="Pareto front")
     ax.set_xlabel("wall seconds per step" if cost == "wall_per_step_s" else cost)

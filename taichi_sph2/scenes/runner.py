@@ -55,7 +55,7 @@ def build(spec: RunSpec):
     effects = [make_effect(name, **(params or {})) for name, params in spec.effects.items()]
     pipeline = Pipeline(effects, provided=("x", "V", "ids") + tuple(sc.initial))
     ctx = StepContext(exact=sc.exact, wrap=sc.domain.wrap)
-    if "kalman" == spec.regularizer:
+    if spec.regularizer == "kalman":
         spec.regularizer_options.setdefault("dt", spec.time.dt)
     if pipeline.needs_operators:
         from taichi_sph2.operators.service import Operators
