@@ -162,3 +162,22 @@ def test_pipeline_rejects_reading_a_field_only_a_later_effect_writes():
                make_effect("pressure_projection")]
     with pytest.raises(ValueError, match="'pressure_correction' reads 'u_star'.*writers: \\['viscosity'\\]"):
         Pipeline(effects, provided=("x", "V", "u"))
+
+
+def test_kinematic_tgv_reproduces_the_formulations_surrogate_numbers(tmp_path):
+    """formulation.md §8.4/§6.5.1 [D-checked there with an independent NumPy script]: in the
+    kinematic surrogate (dx = 0.05, h = 1.2 dx, k = pi) max kappa(M) grows 17 -> 2.3e3 -> 1.1e5
+    at t = 0.2, 0.29, 0.4, and at t = 0.2 the FI Laplacian error is 5.8e-3 against 1.9e-2 for
+    the adaptive lambda with the zero prior. Two significant digits are quoted there."""
+    common = ["scene=taylor_green_kinematic", "scene.t_end=0.4", "output.output_times=[0.2,0.29,0.4]",
+              "output.snapshots=false"]
+    _, fi = run_job(tmp_path / "fi", common)
+    _, ad = run_job(tmp_path / "ad", common + ["regularizer=adaptive"])
+
+    def at(m, t, col):
+        return float(m[np.isclose(m["t"], t)][col].iloc[0])
+
+    for t, kappa in ((0.2, 17.0), (0.29, 2.3e3), (0.4, 1.1e5)):
+        assert at(fi, t, "cond_max") == pytest.approx(kappa, rel=0.06)
+    assert at(fi, 0.2, "err_lap_vx") == pytest.approx(5.8e-3, rel=0.03)
+    assert at(ad, 0.2, "err_lap_vx") == pytest.approx(1.9e-2, rel=0.03)
