@@ -203,3 +203,20 @@ def test_conditioning_rule_limits(perfect, disordered):
     rs = _run(line, "conditioning", box=None, tau=0.5)
     assert rs.lam.max() <= (0.5 * s0) ** 2 / 4 + 1e-15
     assert rs.lam.max() > 0.9 * (0.5 * s0) ** 2 / 4
+
+
+def test_optional_ridge_on_A(disordered):
+    """lam_A -> 0 recovers the exact corrected gradient; lam_A > 0 is finite where A_i is
+    singular (collinear layout) instead of falling back to L = I."""
+    v = _field(disordered)
+    V = np.full(len(disordered), DX**2)
+    exact = taichi_sph2.evaluate_operators(disordered, v, V, H, box=[1, 1])
+    tiny = taichi_sph2.evaluate_operators(disordered, v, V, H, box=[1, 1], lam_A=1e-14)
+    assert np.allclose(tiny.gradient1, exact.gradient1, rtol=1e-8, atol=1e-10)
+    strong = taichi_sph2.evaluate_operators(disordered, v, V, H, box=[1, 1], lam_A=1e-1)
+    assert np.abs(strong.gradient1 - exact.gradient1).max() > 1e-3
+    line = _near_singular_layouts()["collinear"]
+    r = taichi_sph2.evaluate_operators(line, line[:, 0], np.full(len(line), DX**2), H, lam_A=1e-6)
+    assert np.all(np.isfinite(r.gradient1)) and not np.any(r.flags & 1)
+    with pytest.raises(ValueError, match="lam_A"):
+        taichi_sph2.evaluate_operators(line, line[:, 0], np.full(len(line), DX**2), H, lam_A=-1.0)
