@@ -31,6 +31,20 @@ def kinematic(rep: Path):
     return "\n".join(out)
 
 
+def late(rep: Path, times=(1.0, 1.5, 2.0)):
+    s = pd.read_csv(rep / "err_summary.csv")
+    out = ["| regularizer | status | " + " | ".join(f"t={t:g}" for t in times) + " |",
+           "|---|---|" + "---|" * len(times)]
+    for label, g in s.groupby("label"):
+        cells = []
+        for t in times:
+            r = g[(g["t"] - t).abs() < 1e-9]
+            cells.append("–" if r.empty else " / ".join(fmt(r[c].iloc[0]) for c in
+                                                        ("err_grad_vx", "err_lap_vx", "cond_max")))
+        out.append(f"| {label} | {g['status'].iloc[0]} | " + " | ".join(cells) + " |")
+    return "\n".join(out)
+
+
 def dynamic(rep: Path, times):
     s = pd.read_csv(rep / "err_summary.csv")
     out = ["| regularizer | status | " + " | ".join(f"ERR ∇u / ∇²u / u at t={t}" for t in times) + " |",
@@ -62,6 +76,11 @@ Particles advected by the exact velocity, operators applied to the exact field. 
 ∇u from SPH(1) / ∇u from SPH(2) / ∇²u / max κ(M).
 
 {kinematic(kin)}
+
+Later times (ERR ∇u (2) / ∇²u / max κ), the hard case "particles squeezed by the TGV strain"
+of the stability suite:
+
+{late(kin)}
 
 The full inverse breaks down between t = 0.2 and 0.29 s (max κ(M) 17 → 2.3e3 → 1.1e5), as the
 seed paper shows. Every regularizer removes most of the burst in ⟨∇u⟩(2) while the Laplacian

@@ -38,7 +38,9 @@ def test_overlays_compose(group):
 
 
 SCENES = _options("scene")
-REGS = ["none", "fixed", "adaptive", "kalman", "tsvd", "det_blend", "evidence", "gcv"]
+from taichi_sph2.regularizers import REGULARIZERS  # noqa: E402
+
+REGS = sorted(REGULARIZERS)
 
 
 @pytest.mark.parametrize("scene", SCENES)
