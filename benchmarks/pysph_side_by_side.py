@@ -48,11 +48,11 @@ def run_pysph(exe, scheme, openmp, tf, nx, workdir):
     return row
 
 
-def run_ours(tf, threads, workdir):
+def run_ours(tf, threads, workdir, nx):
     out = Path(workdir) / f"ours_{threads}"
     env = {**os.environ, "TI_SKIP_VERSION_CHECK": "ON"}
     t = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "taichi_sph2", f"scene.t_end={tf}",
+    subprocess.run([sys.executable, "-m", "taichi_sph2", f"scene.t_end={tf}", f"scene.dx={2.0 / nx}",
                     f"runtime.cpu_max_num_threads={threads}", "output.snapshots=false",
                     f"hydra.run.dir={out}"], env=env, check=True, capture_output=True)
     wall = time.perf_counter() - t
@@ -75,7 +75,7 @@ def main():
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for threads in (1, 2):
-            rows.append(run_ours(args.tf, threads, tmp))
+            rows.append(run_ours(args.tf, threads, tmp, args.nx))
         for scheme in ("edac", "isph"):
             for openmp in (False, True):
                 rows.append(run_pysph(args.pysph, scheme, openmp, args.tf, args.nx, tmp))
