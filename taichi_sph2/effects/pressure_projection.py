@@ -18,6 +18,9 @@ from taichi_sph2.effects.base import Effect
 from taichi_sph2.linalg.bicgstab import bicgstab
 
 
+WARM_STARTS = ("extrapolate", "previous", "none")
+
+
 @register
 class PressureProjection(Effect):
     name = "pressure_projection"
@@ -26,7 +29,7 @@ class PressureProjection(Effect):
     needs_operators = True
 
     def __init__(self, rho: float = 1.0, rtol: float = 1e-8, maxiter: int = 500, pin: int = 0,
-                 warm_start: bool = True, divergence: str = "sph2", null_space: str = "lagrange",
+                 warm_start: str = "extrapolate", divergence: str = "sph2", null_space: str = "lagrange",
                  atol: float = 1e-9, clip_negative: bool = False, laplacian: str = "sph2"):
         if laplacian not in ("sph2", "classical"):
             raise ValueError(f"effects.pressure_projection.laplacian={laplacian!r} is not one of ('sph2', 'classical')")
@@ -39,10 +42,13 @@ class PressureProjection(Effect):
         if divergence not in ("sph1", "sph2"):
             raise ValueError(f"effects.pressure_projection.divergence={divergence!r} is not one of ('sph1', 'sph2')")
         self.g = "g2" if divergence == "sph2" else "g1"
-        if not (rho > 0 and 0 < rtol < 1 and maxiter >= 1):
+        if not (rho > 0 and 0 < rtol < 1 and maxiter >= 1):  # noqa: SIM102
             raise ValueError("effects.pressure_projection: need rho > 0, 0 < rtol < 1, maxiter >= 1")
         self.rho, self.rtol, self.maxiter, self.pin = float(rho), float(rtol), int(maxiter), int(pin)
-        self.warm_start = bool(warm_start)
+        if warm_start not in WARM_STARTS:
+            raise ValueError(f"effects.pressure_projection.warm_start={warm_start!r} is not one of {WARM_STARTS}")
+        self.warm_start = warm_start
+        self._p_prev = None  # p^{n-1}, for the linear extrapolation of the initial guess
 
     def apply(self, state, ctx):
         ops = ctx.ops
@@ -55,6 +61,7 @@ class PressureProjection(Effect):
         ctx.records["ppe_negative_coefficients"] = int(np.count_nonzero(a < 0.0))
         d = diag.copy()
         d[np.abs(d) < 1e-300] = 1.0
+        guess = self._initial_guess(state["p"])
         if self.null_space == "pin":
             rhs[self.pin] = 0.0
             d[self.pin] = 1.0
@@ -62,7 +69,7 @@ class PressureProjection(Effect):
             def matvec(p):
                 return ops.laplacian_apply(p, pin=self.pin)
 
-            x0 = state["p"] - state["p"][self.pin] if self.warm_start else None
+            x0 = None if guess is None else guess - guess[self.pin]
             precond = lambda r: r / d  # noqa: E731
         else:
             V = state["V"]
@@ -79,12 +86,23 @@ class PressureProjection(Effect):
                 return out
 
             rhs = np.append(rhs, 0.0)
-            x0 = np.append(state["p"] - state["p"].mean(), 0.0) if self.warm_start else None
+            x0 = None if guess is None else np.append(guess - guess.mean(), 0.0)
             dd = np.append(d, scale)
             precond = lambda r: r / dd  # noqa: E731
         z, info = bicgstab(matvec, rhs, x0=x0, precond=precond, rtol=self.rtol,
                            maxiter=self.maxiter, atol=self.atol)
         p = z[: len(state["p"])]
+        self._p_prev = state["p"].copy()
         state["p"][:] = p - p.mean()
         ctx.records.update(ppe_iterations=info.iterations, ppe_residual=info.residual,
                            ppe_converged=info.converged)
+
+    def _initial_guess(self, p_n):
+        """Krylov initial guess: ``2 p^n - p^{n-1}`` (``extrapolate``, default: pressure is
+        smooth in time, so this removes the O(dt) part of the initial residual), ``p^n``
+        (``previous``) or zero (``none``). Values are per particle (Lagrangian)."""
+        if self.warm_start == "none":
+            return None
+        if self.warm_start == "extrapolate" and self._p_prev is not None:
+            return 2.0 * p_n - self._p_prev
+        return p_n
