@@ -13,7 +13,7 @@ from pathlib import Path
 import pandas as pd
 
 CANDIDATES = ["none", "adaptive", "adaptive_operator_prior", "conditioning", "conditioning_tau0.25",
-              "tsvd", "kalman"]
+              "hybrid", "evidence", "gcv", "tsvd", "kalman"]
 
 
 def short(case: str) -> str:
@@ -55,6 +55,9 @@ afterwards; every entry is a regularizer's relative L2 error divided by the orac
   reasoning: bound the noise amplification of the Tikhonov filter where, and only where, the
   stencil is worse conditioned than the lattice);
 * `conditioning_tau0.25`: the same rule with τ = 0.25;
+* `evidence`, `gcv`: λ per particle and field from the over-determined per-neighbour system;
+* `hybrid` (new): the conditioning ridge where σ_min(M_i) < τσ0, GCV elsewhere
+  (`taichi_sph2/regularizers/hybrid.py`);
 * `tsvd`, `kalman` (decoupled, default q and prior variance) as further baselines.
 
 ## Kinematic Taylor–Green family (h/dx ∈ {{1.2, 1.5}}, k ∈ {{π, 2π}}, to t = 2 s)
@@ -70,6 +73,10 @@ ERR ∇v_x / oracle:
 `conditioning` per case and time (ERR ∇²v_x / oracle):
 
 {per_time(kin, "err_lap_vx", "conditioning")}
+
+`hybrid` per case and time (ERR ∇²v_x / oracle):
+
+{per_time(kin, "err_lap_vx", "hybrid")}
 
 ![oracle ratio](figures/fig7_oracle_err_lap_vx.png)
 
@@ -89,9 +96,13 @@ Random disorder up to ε = 0.5 keeps M_i well conditioned, so the conditioning r
 inactive there and equals the full inverse, which is the oracle; the paper's rule shrinks
 the Laplacian by up to 1.5× there because ‖ΔH‖ measures disorder, not ill-conditioning.
 On the kinematic family the conditioning rule beats the oracle near the breakdown of the
-full inverse and is the best candidate overall, but it **does not meet the goal at every
-time**: the cases and times where it exceeds 1.2× (Laplacian) or 1.1× (gradient) are listed
-above. It has not yet been validated inside the dynamic TGV (which breaks down for every
+full inverse and has the best worst case, but it **does not meet the goal at every time**:
+it misses it at h/dx = 1.2, k = 2π, t = 0.2 s (1.74× Laplacian, 1.20× gradient; the full
+inverse is just breaking down there and λ is too small), and by less at a few later times
+(table above). `evidence` and `gcv` beat the oracle in the median (0.96×) but fail at the
+breakdown (6.6×); `hybrid` keeps most of GCV's late-time gain (gradient median 0.93×) with the
+conditioning rule's protection at the breakdown (worst 1.86× Laplacian, 1.23× gradient), at
+the price of GCV's Galerkin bias on mildly disordered static layouts (up to 1.10×). It has not yet been validated inside the dynamic TGV (which breaks down for every
 regularizer without shifting, docs/results.md). `adaptive` therefore keeps the paper's rule
 as its default; `conditioning` is the new named regularizer.
 """)

@@ -220,3 +220,22 @@ def test_optional_ridge_on_A(disordered):
     assert np.all(np.isfinite(r.gradient1)) and not np.any(r.flags & 1)
     with pytest.raises(ValueError, match="lam_A"):
         taichi_sph2.evaluate_operators(line, line[:, 0], np.full(len(line), DX**2), H, lam_A=-1.0)
+
+
+def test_hybrid_uses_the_conditioning_ridge_only_where_ill_conditioned(perfect):
+    """Lattice: sigma_min = sigma_0, so the GCV path everywhere (exact on a quadratic, like FI);
+    a squeezed layout: particles with sigma_min < tau sigma_0 take the conditioning ridge."""
+    c0 = perfect - 0.5
+    Q = np.array([[1.0, 0.3], [0.3, -2.0]])
+    quad = 0.5 * np.einsum("ia,ab,ib->i", c0, Q, c0)
+    on = _run(perfect, "hybrid", values=quad)
+    inner = np.all(np.abs(c0) < 0.5 - 3 * DX, axis=1)
+    assert np.abs(on.lam[inner]).max() <= 1e-9  # GCV picked (near) lam_min everywhere inside
+    assert np.abs(on.hessian[inner] - Q).max() < 1e-6
+    sq = _near_singular_layouts()["squeezed"]
+    h = _run(sq, "hybrid", box=None, tau=0.5)
+    c = _run(sq, "conditioning", box=None, tau=0.5)
+    ill = c.lam > 0
+    assert ill.any() and (~ill).any()
+    assert np.allclose(h.lam[ill], c.lam[ill], rtol=1e-12)
+    assert np.allclose(h.x[ill], c.x[ill], rtol=1e-8, atol=1e-8 * np.abs(c.x).max())

@@ -88,9 +88,9 @@ def compute_fields(engine, reg, x, V, h, domain, nl, lay, phi, b=None):
         compiled_regularizer(reg), np.ascontiguousarray(reg.params(), dtype=np.float64),
         x, V, nl.nbr, nl.count, domain.box_array(), h, lay["gwt"], lay["G"], lay["R"], b,
         np.ascontiguousarray(phi), flds["g1"], flds["y"], flds["x"], flds["g2"], flds["lap"],
-        flds["lap_ni"], flds["lap_sum"], flds["lam_fields"],
+        flds["lap_ni"], flds["lap_sum"], flds["lam_fields"], lay["lam"],
     )
-    if reg.data_driven:  # lambda is chosen per field: report the first field's as lam
+    if reg.data_driven and not reg.hybrid:  # lambda chosen per field: report the first field's
         lay["lam"][:] = flds["lam_fields"][:, 0]
     return flds
 

@@ -203,6 +203,7 @@ class SPH2Engine:
         ni_out: ti.types.ndarray(),
         sum_out: ti.types.ndarray(),
         lamf_out: ti.types.ndarray(),
+        lam_in: ti.types.ndarray(),
     ):
         """Per field: (2.2) g1, (3.2) y, x = R y + b, (4.1) g2, lap = c.x, NI = c.y, SUM.
 
@@ -250,6 +251,10 @@ class SPH2Engine:
                 lamf = 0.0
                 if ti.static(reg.data_driven):
                     xs, lamf = reg.solve_data(PtP, Ptt, tt, cnt, p)
+                    if ti.static(reg.hybrid):  # ill-conditioned particles: the layout's ridge
+                        if lam_in[i] > 0.0:
+                            xs = R @ y
+                            lamf = lam_in[i]
                 else:
                     b = ti.Vector([b_in[i, f, m] for m in ti.static(range(n))])
                     xs = R @ y + b

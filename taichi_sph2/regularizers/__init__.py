@@ -10,6 +10,7 @@ from taichi_sph2.regularizers.det_blend import DeterminantBlend
 from taichi_sph2.regularizers.evidence import EvidenceMaximisation
 from taichi_sph2.regularizers.fixed import FixedRidge
 from taichi_sph2.regularizers.gcv import GeneralisedCrossValidation
+from taichi_sph2.regularizers.hybrid import HybridConditioningGCV
 from taichi_sph2.regularizers.kalman import KalmanHistory
 from taichi_sph2.regularizers.none import NoRegularization
 from taichi_sph2.regularizers.tsvd import TruncatedSVD
@@ -18,7 +19,7 @@ REGULARIZERS: dict[str, type[Regularizer]] = {
     cls.name: cls
     for cls in (NoRegularization, FixedRidge, AdaptiveBayes, KalmanHistory, TruncatedSVD,
                 DeterminantBlend, EvidenceMaximisation, GeneralisedCrossValidation,
-                ConditioningRidge)
+                ConditioningRidge, HybridConditioningGCV)
 }
 
 

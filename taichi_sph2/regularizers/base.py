@@ -33,6 +33,8 @@ class Regularizer:
     #: data-driven regularizers choose lambda per field from the per-neighbour system
     #: (``solve_data``); the solve operator R_i is then unused for x
     data_driven = False
+    #: hybrid data-driven regularizers use their layout solve operator R_i where lam_i > 0
+    hybrid = False
     #: option keys accepted by the constructor (the Hydra group ``regularizer/`` uses the same)
     option_keys: tuple[str, ...] = ()
 

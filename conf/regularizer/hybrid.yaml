@@ -1,0 +1,10 @@
+defaults:
+  - base_regularizer
+  - _self_
+# conditioning rule where sigma_min(M_i) < tau sigma_min(H0), GCV elsewhere (issue #9)
+name: hybrid
+tau: 0.1
+strength: null
+lam_min: 1.0e-10
+lam_max: 1.0
+n_grid: 41
