@@ -25,7 +25,7 @@ VARIANTS = [
     ("adaptive", {}), ("adaptive", {"kappa_lambda": 3.0}), ("adaptive", {"prior": "operator"}),
     ("adaptive", {"gamma": "frobenius"}), ("adaptive", {"h0": "continuum"}),
     ("kalman", {}), ("tsvd", {}), ("det_blend", {}), ("evidence", {}), ("gcv", {}),
-    ("conditioning", {}),
+    ("conditioning", {}), ("hybrid", {}),
 ]
 
 
