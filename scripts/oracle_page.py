@@ -102,9 +102,11 @@ inverse is just breaking down there and λ is too small), and by less at a few l
 (table above). `evidence` and `gcv` beat the oracle in the median (0.96×) but fail at the
 breakdown (6.6×); `hybrid` keeps most of GCV's late-time gain (gradient median 0.93×) with the
 conditioning rule's protection at the breakdown (worst 1.86× Laplacian, 1.23× gradient), at
-the price of GCV's Galerkin bias on mildly disordered static layouts (up to 1.10×). It has not yet been validated inside the dynamic TGV (which breaks down for every
-regularizer without shifting, docs/results.md). `adaptive` therefore keeps the paper's rule
-as its default; `conditioning` is the new named regularizer.
+the price of GCV's Galerkin bias on mildly disordered static layouts (up to 1.10×).
+Inside the dynamic TGV the rule was only run with shifting (docs/results.md), where the
+layout stays well-posed and it matches the full inverse; without shifting every regularizer
+breaks down between t = 0.27 and 0.30 s. `adaptive` therefore keeps the paper's rule as its
+default; `conditioning` and `hybrid` are new named regularizers.
 """)
 
 
