@@ -140,7 +140,11 @@ class Operators:
         self.V = np.ascontiguousarray(V, dtype=np.float64)
         self.nl = self.cells.build(self.x, self.engine.kernel.support_radius(self.h), self.domain,
                                    self.capacity, on_overflow=self.on_overflow)
-        self.capacity = self.nl.capacity  # keep a grown capacity for later steps
+        # next step's capacity: 1.25x the largest count (grown lists stay grown; a list that
+        # is mostly empty costs memory traffic in every pair loop, 2x in the layout at 40k).
+        # In ``error`` mode the configured capacity is kept, so the check keeps its meaning.
+        if self.on_overflow == "grow":
+            self.capacity = max(self.nl.max_count + self.nl.max_count // 4 + 1, 8)
         if self.stateful:
             self.reg.initialising = self._P is None
         self.layout = compute_layout(self.engine, self.reg, self.x, self.V, self.h, self.lam_A,
