@@ -5,6 +5,7 @@ kernel, regularizer or effect names, unknown or out-of-range options, bad runtim
 raise ``ValueError`` naming the key and the allowed values.
 """
 
+import logging
 import signal
 import time
 from dataclasses import dataclass
@@ -56,7 +57,8 @@ class Job:
             "versions": runtime.versions(), "git_commit": git_commit(),
             "summary": last,
         })
-        print(f"[taichi_sph2] {status}: {self.out_dir} ({writer.rows} metrics rows)")
+        logging.getLogger("taichi_sph2").info("%s: %s (%d metrics rows)", status, self.out_dir,
+                                              writer.rows)
         val = last.get("err_grad_vx", float("nan"))
         return float(val) if status == "ok" else float("nan")
 

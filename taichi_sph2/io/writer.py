@@ -4,10 +4,13 @@
 
 import csv
 import json
+import logging
 import subprocess
 from pathlib import Path
 
 import numpy as np
+
+log = logging.getLogger("taichi_sph2")
 
 
 class RunWriter:
@@ -37,9 +40,10 @@ class RunWriter:
         with open(self.dir / "pipeline.json", "w") as fh:
             json.dump(info, fh, indent=2, default=str)
         names = " -> ".join(e["name"] for e in info["pipeline"])
-        print(f"[taichi_sph2] pipeline: {names}")
-        print(f"[taichi_sph2] allocated: {', '.join(info['allocated_fields'])}"
-              f"{'; ' + ', '.join(info['regularizer_state']) if info['regularizer_state'] else ''}")
+        log.info("pipeline: %s", names)
+        state = info["regularizer_state"]
+        log.info("allocated: %s%s", ", ".join(info["allocated_fields"]),
+                 "; " + ", ".join(state) if state else "")
 
     def result(self, payload: dict) -> None:
         with open(self.dir / "result.json", "w") as fh:
