@@ -102,6 +102,8 @@ def test_lambda_sweep_compiles_once(tmp_path):
     assert first.returncode == 0, first.stderr[-2000:]
     files = sorted(p.name for p in cache.rglob("*") if p.is_file() and "lock" not in p.name)
     assert files
+    log = (tmp_path / "a" / "0" / "__main__.log").read_text()
+    assert "pipeline: layout -> exact_operators" in log and "allocated: " in log
     sweep = _cli(["-m", *common, "regularizer.lam=1e-6,1e-5,1e-3,1e-2,1e-1",
                   f"hydra.sweep.dir={tmp_path}/b"], cwd=tmp_path, env=env)
     assert sweep.returncode == 0, sweep.stderr[-2000:]
