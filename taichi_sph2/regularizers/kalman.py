@@ -16,8 +16,13 @@ Variants (``variant``):
 
 * ``literal`` (the seed): ``Q = alpha^-1 I`` and ``r_k = alpha^-1 ||dH_k||_F^2 / n``. Pitfall
   §7.4.1: the gain then depends on ``||dH||^2 / n`` only and the filter is nearly memoryless.
-* ``decoupled`` (recommended): ``Q = q dt Gamma_F^-1`` and ``r_k = prior_var ||dH_k||_F^2 / n``,
-  with ``prior_var`` the prior variance of Hessian entries; Q scales with dt.
+* ``decoupled`` (recommended): ``Q = q dt Gamma_F^-1`` and ``r_k = prior_var ||dH_k||_F^2 / n``;
+  Q scales with dt. With a small P_0 the gain depends on Q and R only through their ratio,
+  ``q dt / prior_var``, so the two are one parameter. The default ``prior_var = 0.01``
+  (``q = 1``) comes from the issue #9 oracle study (docs/automatic_regularizer.md): it stays
+  within 1.14x of the best fixed lambda at every output time on the kinematic family, where
+  the formulation's "prior variance of the Hessian" reading (~100 for k = pi) trusted the
+  prediction far too much and lagged the evolving Hessian.
 
 ``r_k`` is floored at ``r_min`` so S stays invertible. ``lam_i`` reports the effective ratio
 ``r_k / mean(diag P^-)`` (the lambda = alpha / beta analogue).
@@ -40,7 +45,7 @@ class KalmanHistory(Regularizer):
     option_keys = ("variant", "alpha", "q", "prior_var", "dt", "r_min", "p0")
 
     def __init__(self, dim: int, variant: str = "decoupled", alpha: float = 1e-2,
-                 q: float = 1.0, prior_var: float = 100.0, dt: float = 1e-3,
+                 q: float = 1.0, prior_var: float = 0.01, dt: float = 1e-3,
                  r_min: float = 1e-12, p0: float = 1e-6, **extra):
         check_options(self.name, extra, ())
         super().__init__(dim)
