@@ -4,7 +4,10 @@
     python -m taichi_sph2 experiment=oracle_static hydra.sweep.dir=runs/oracle_static
     python -m analysis report runs/oracle_kin -o runs/oracle_kin/report
     python -m analysis report runs/oracle_static -o runs/oracle_static/report
-    python scripts/oracle_page.py runs/oracle_kin/report runs/oracle_static/report > docs/automatic_regularizer.md
+    python -m taichi_sph2 -m scene=taylor_green_shifted regularizer=none,adaptive,fixed_lam1e-4,kalman,conditioning study=tgv_shifted hydra.sweep.dir=runs/shift
+    python -m taichi_sph2 -m scene=taylor_green_shifted regularizer=fixed_lam1e-6,fixed_lam1e-5,fixed_lam1e-3,fixed_lam1e-2,fixed_lam1e-1 study=tgv_shifted hydra.sweep.dir=runs/shift_fixed
+    python -m analysis report runs/shift runs/shift_fixed -o runs/shift_all_report
+    python scripts/oracle_page.py runs/oracle_kin/report runs/oracle_static/report runs/shift_all_report > docs/automatic_regularizer.md
 """
 
 import sys
@@ -37,8 +40,9 @@ def per_time(rep: Path, err: str, label: str):
     return t.pivot_table(index="t", columns="case", values="ratio").to_markdown(floatfmt=".2f")
 
 
-def main(kin, static):
-    kin, static = Path(kin), Path(static)
+def main(kin, static, dyn):
+    kin, static, dyn = Path(kin), Path(static), Path(dyn)
+    verdict = (Path(__file__).parent / "oracle_verdict.md").read_text().strip()
     print(f"""# An automatic regularizer: the oracle study (issue #9)
 
 Produced by the commands in `scripts/oracle_page.py` with the code of this commit. The
@@ -58,7 +62,11 @@ afterwards; every entry is a regularizer's relative L2 error divided by the orac
 * `evidence`, `gcv`: λ per particle and field from the over-determined per-neighbour system;
 * `hybrid` (new): the conditioning ridge where σ_min(M_i) < τσ0, GCV elsewhere
   (`taichi_sph2/regularizers/hybrid.py`);
-* `tsvd`, `kalman` (decoupled, default q and prior variance) as further baselines.
+* `kalman`: the appendix's local-level filter, decoupled variant, Q = q Δt Γ⁻¹ with q = 1 and
+  R = prior_var ‖ΔH‖²/n with prior_var = 0.01 (the default since this study; only the ratio
+  q Δt / prior_var matters). It carries the Hessian along each particle's history, which
+  no per-step rule can;
+* `tsvd` as a further baseline.
 
 ## Kinematic Taylor–Green family (h/dx ∈ {{1.2, 1.5}}, k ∈ {{π, 2π}}, to t = 2 s)
 
@@ -69,6 +77,14 @@ ERR ∇²v_x / oracle:
 ERR ∇v_x / oracle:
 
 {worst(kin, "err_grad_vx")}
+
+`kalman` per case and time (ERR ∇²v_x / oracle):
+
+{per_time(kin, "err_lap_vx", "kalman")}
+
+`kalman` per case and time (ERR ∇v_x / oracle):
+
+{per_time(kin, "err_grad_vx", "kalman")}
 
 `conditioning` per case and time (ERR ∇²v_x / oracle):
 
@@ -90,25 +106,21 @@ ERR ∇v_x / oracle:
 
 {worst(static, "err_grad_vx")}
 
+## Inside the dynamic TGV (with PS-A shifting; without it every variant breaks down)
+
+ERR ∇²v_x / oracle (the oracle from the fixed-λ grid run on the same shifted scene):
+
+{worst(dyn, "err_lap_vx")}
+
+ERR ∇v_x / oracle:
+
+{worst(dyn, "err_grad_vx")}
+
 ## Verdict
 
-Random disorder up to ε = 0.5 keeps M_i well conditioned, so the conditioning rule is
-inactive there and equals the full inverse, which is the oracle; the paper's rule shrinks
-the Laplacian by up to 1.5× there because ‖ΔH‖ measures disorder, not ill-conditioning.
-On the kinematic family the conditioning rule beats the oracle near the breakdown of the
-full inverse and has the best worst case, but it **does not meet the goal at every time**:
-it misses it at h/dx = 1.2, k = 2π, t = 0.2 s (1.74× Laplacian, 1.20× gradient; the full
-inverse is just breaking down there and λ is too small), and by less at a few later times
-(table above). `evidence` and `gcv` beat the oracle in the median (0.96×) but fail at the
-breakdown (6.6×); `hybrid` keeps most of GCV's late-time gain (gradient median 0.93×) with the
-conditioning rule's protection at the breakdown (worst 1.86× Laplacian, 1.23× gradient), at
-the price of GCV's Galerkin bias on mildly disordered static layouts (up to 1.10×).
-Inside the dynamic TGV the rule was only run with shifting (docs/results.md), where the
-layout stays well-posed and it matches the full inverse; without shifting every regularizer
-breaks down between t = 0.27 and 0.30 s. `adaptive` therefore keeps the paper's rule as its
-default; `conditioning` and `hybrid` are new named regularizers.
+{verdict}
 """)
 
 
 if __name__ == "__main__":
-    main(*sys.argv[1:3])
+    main(*sys.argv[1:4])

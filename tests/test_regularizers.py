@@ -239,3 +239,21 @@ def test_hybrid_uses_the_conditioning_ridge_only_where_ill_conditioned(perfect):
     assert ill.any() and (~ill).any()
     assert np.allclose(h.lam[ill], c.lam[ill], rtol=1e-12)
     assert np.allclose(h.x[ill], c.x[ill], rtol=1e-8, atol=1e-8 * np.abs(c.x).max())
+
+
+def test_kalman_gain_depends_only_on_the_ratio_of_process_to_measurement_noise(disordered):
+    """With a negligible P_0, scaling q and prior_var together leaves the filter unchanged
+    (the documented reason why the decoupled variant has one effective parameter)."""
+    V = np.full(len(disordered), DX**2)
+    ids = np.arange(len(disordered))
+    outs = []
+    for q, pv in ((1.0, 0.01), (10.0, 0.1)):
+        opts = dict(q=q, prior_var=pv, p0=1e-14, r_min=1e-300)
+        x, state = disordered.copy(), None
+        for step in range(3):
+            r = taichi_sph2.evaluate_operators(x, _field(x), V, H, box=[1, 1], regularizer="kalman",
+                                               regularizer_options=opts, state=state, particle_ids=ids)
+            state = r.state
+            x = x + 0.02 * DX * np.sin(5 * x + step)
+        outs.append(r.x)
+    assert np.allclose(outs[0], outs[1], rtol=1e-6, atol=1e-8 * np.abs(outs[0]).max())
