@@ -83,9 +83,12 @@ of the stability suite:
 {late(kin)}
 
 The full inverse breaks down between t = 0.2 and 0.29 s (max κ(M) 17 → 2.3e3 → 1.1e5), as the
-seed paper shows. Every regularizer removes most of the burst in ⟨∇u⟩(2) while the Laplacian
-error still grows (formulation §4: ⟨∇⟩(2) is damped against Hessian errors by G_i, the
-Laplacian is not). Before the breakdown the zero-prior regularizers (adaptive, large fixed λ)
+seed paper shows. Every memoryless regularizer removes most of the burst in ⟨∇u⟩(2) while
+the Laplacian error still grows (formulation §4: ⟨∇⟩(2) is damped against Hessian errors by
+G_i, the Laplacian is not). The Kalman history (decoupled, `prior_var = 0.01`, the default
+since the oracle study of docs/automatic_regularizer.md) is the exception: it carries each
+particle's Hessian through the breakdown and keeps the Laplacian error an order of magnitude
+below every per-step rule at t = 0.29–0.5. Before the breakdown the zero-prior regularizers (adaptive, large fixed λ)
 are worse than the full inverse: they shrink the Hessian towards zero.
 
 ![errors](figures/fig3_errors_taylor_green_kinematic.png)
