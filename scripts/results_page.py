@@ -87,8 +87,8 @@ seed paper shows. Every memoryless regularizer removes most of the burst in ⟨�
 the Laplacian error still grows (formulation §4: ⟨∇⟩(2) is damped against Hessian errors by
 G_i, the Laplacian is not). The Kalman history (decoupled, `prior_var = 0.01`, the default
 since the oracle study of docs/automatic_regularizer.md) is the exception: it carries each
-particle's Hessian through the breakdown and keeps the Laplacian error an order of magnitude
-below every per-step rule at t = 0.29–0.5. Before the breakdown the zero-prior regularizers (adaptive, large fixed λ)
+particle's Hessian through the breakdown: its Laplacian error is 2–6x below the best fixed λ
+at t = 0.29–0.5. Before the breakdown the zero-prior regularizers (adaptive, large fixed λ)
 are worse than the full inverse: they shrink the Hessian towards zero.
 
 ![errors](figures/fig3_errors_taylor_green_kinematic.png)
