@@ -31,35 +31,28 @@ def kinematic(rep: Path):
     return "\n".join(out)
 
 
-def late(rep: Path, times=(1.0, 1.5, 2.0)):
+def per_time_table(rep: Path, times, cols, status_with_time=True):
+    """One row per regularizer: its status and ``cols`` joined by " / " at each time."""
     s = pd.read_csv(rep / "err_summary.csv")
     out = ["| regularizer | status | " + " | ".join(f"t={t:g}" for t in times) + " |",
            "|---|---|" + "---|" * len(times)]
     for label, g in s.groupby("label"):
+        st, tf = g["status"].iloc[0], g["t_fail"].iloc[0]
+        status = f"{st} at t = {tf:g} s" if st != "ok" and status_with_time else st
         cells = []
         for t in times:
             r = g[(g["t"] - t).abs() < 1e-9]
-            cells.append("–" if r.empty else " / ".join(fmt(r[c].iloc[0]) for c in
-                                                        ("err_grad_vx", "err_lap_vx", "cond_max")))
-        out.append(f"| {label} | {g['status'].iloc[0]} | " + " | ".join(cells) + " |")
+            cells.append("–" if r.empty else " / ".join(fmt(r[c].iloc[0]) for c in cols))
+        out.append(f"| {label} | {status} | " + " | ".join(cells) + " |")
     return "\n".join(out)
+
+
+def late(rep: Path, times=(1.0, 1.5, 2.0)):
+    return per_time_table(rep, times, ("err_grad_vx", "err_lap_vx", "cond_max"))
 
 
 def dynamic(rep: Path, times):
-    s = pd.read_csv(rep / "err_summary.csv")
-    out = ["| regularizer | status | " + " | ".join(f"ERR ∇u / ∇²u / u at t={t}" for t in times) + " |",
-           "|---|---|" + "---|" * len(times)]
-    for label, g in s.groupby("label"):
-        st = g["status"].iloc[0]
-        tf = g["t_fail"].iloc[0]
-        status = st if st == "ok" else f"{st} at t = {tf:g} s"
-        cells = []
-        for t in times:
-            r = g[(g["t"] - t).abs() < 1e-9]
-            cells.append("–" if r.empty else " / ".join(fmt(r[c].iloc[0]) for c in
-                                                        ("err_grad_vx", "err_lap_vx", "err_u")))
-        out.append(f"| {label} | {status} | " + " | ".join(cells) + " |")
-    return "\n".join(out)
+    return per_time_table(rep, times, ("err_grad_vx", "err_lap_vx", "err_u"))
 
 
 def main(kin, dyn, shift):
@@ -102,6 +95,8 @@ where the layout is only rotated: ‖ΔH‖ is not rotation invariant (formulati
 
 ## Dynamic ISPH, no shifting (the paper's set-up, `experiment=paper_tgv`)
 
+Per cell: ERR ∇u / ERR ∇²u / ERR u.
+
 {dynamic(dyn, (0.1, 0.2, 0.29))}
 
 Without particle shifting every variant breaks down between t ≈ 0.27 and 0.30 s: the layout
@@ -112,6 +107,8 @@ divergence, so it is the projection scheme on the degenerate layout rather than 
 inverse alone; regularization delays it by ~0.03 s at most.
 
 ## Dynamic ISPH with PS-A shifting (`scene=taylor_green_shifted`, not in the paper)
+
+Per cell: ERR ∇u / ERR ∇²u / ERR u.
 
 {dynamic(shift, (0.29, 0.5, 1.0))}
 

@@ -21,7 +21,7 @@ os.environ.setdefault("TI_SKIP_VERSION_CHECK", "ON")
 os.environ.setdefault("ENABLE_TAICHI_HEADER_PRINT", "0")
 
 
-@dataclass(frozen=True)
+@dataclass
 class RuntimeConfig:
     """Settings handed to ``ti.init``; the Hydra group ``runtime`` mirrors these fields."""
 

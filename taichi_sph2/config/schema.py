@@ -9,6 +9,9 @@ from typing import Any, Optional
 
 from hydra.core.config_store import ConfigStore
 
+from taichi_sph2.runtime import RuntimeConfig
+from taichi_sph2.time.stepping import TimeStepping
+
 
 @dataclass
 class SceneConf:
@@ -61,31 +64,11 @@ class KernelConf:
 
 
 @dataclass
-class TimeConf:
-    mode: str = "fixed"
-    dt: float = 1.0e-3
-    c_cfl: float = 0.25
-    c_visc: float = 0.125
-
-
-@dataclass
 class OutputConf:
     metrics_every: float = 0.01
     output_times: list[float] = dc_field(default_factory=list)
     snapshots: bool = True
     diverge_threshold: float = 1000.0
-
-
-@dataclass
-class RuntimeConf:
-    arch: str = "cpu"
-    precision: str = "f64"
-    cpu_max_num_threads: Optional[int] = None
-    offline_cache: bool = True
-    offline_cache_file_path: Optional[str] = None
-    fast_math: bool = False
-    debug: bool = False
-    random_seed: int = 0
 
 
 @dataclass
@@ -96,8 +79,9 @@ class NeighborsConf:
 
 
 GROUPS = {
-    "scene": SceneConf, "regularizer": RegularizerConf, "kernel": KernelConf, "time": TimeConf,
-    "output": OutputConf, "runtime": RuntimeConf, "neighbors": NeighborsConf,
+    # time and runtime use the very dataclasses the code consumes (no mirrored copies)
+    "scene": SceneConf, "regularizer": RegularizerConf, "kernel": KernelConf, "time": TimeStepping,
+    "output": OutputConf, "runtime": RuntimeConfig, "neighbors": NeighborsConf,
 }
 
 
