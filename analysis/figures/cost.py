@@ -16,8 +16,16 @@ def accuracy_vs_cost(points, error: str, cost: str = "wall_per_step_s"):
         marker = "o" if r["status"] == "ok" else "x"
         ax.loglog(r[cost], r[error] if np.isfinite(r[error]) else np.nan, marker, ms=9 if on else 6,
                   mec="k" if on else None, color=colour(r["label"], r.get("lam")), label=r["label"])
+    if "dx" in p and p["dx"].nunique() > 1:  # resolution is a cost knob too: label the points
+        for _, r in p.iterrows():
+            if np.isfinite(r[error]):
+                ax.annotate(f"{r['dx']:g}", (r[cost], r[error]), fontsize=5, xytext=(3, 2),
+                            textcoords="offset points")
     fp = p[front].sort_values(cost)
     ax.loglog(fp[cost], fp[error], "k--", lw=0.8, label="Pareto front")
+    from matplotlib.ticker import NullFormatter
+
+    ax.xaxis.set_minor_formatter(NullFormatter())  # minor log labels overlapped
     ax.set_xlabel("wall seconds per step" if cost == "wall_per_step_s" else cost)
     ax.set_ylabel(error)
     handles, labels = ax.get_legend_handles_labels()
