@@ -8,7 +8,7 @@ PAPER_TIMES = (0.1, 0.2, 0.29, 0.4, 0.5, 0.75, 1.0)
 KINEMATIC_TIMES = (0.2, 0.29, 0.4, 0.5)
 
 
-def _at_times(metrics, times, tol=1e-9):
+def _at_times(metrics, times):
     m = metrics[np.isin(np.round(metrics["t"], 6), np.round(times, 6))] if len(metrics) else metrics
     return m
 

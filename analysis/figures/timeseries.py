@@ -1,8 +1,6 @@
 """Fig. 3 (ERR_grad v_x top, ERR_lap v_x bottom against t, one panel per regularizer, with the
 per-particle percentile envelope) and Fig. 4 (per-component Hessian errors against t)."""
 
-import numpy as np
-
 from analysis.style import colour, plt
 
 
@@ -53,5 +51,3 @@ def n_series(fig) -> int:
     """Number of plotted line series (tests use it to check a figure is non-trivial)."""
     return sum(len(ax.get_lines()) for ax in fig.axes)
 
-
-__all__ = ["component_errors", "error_timeseries", "n_series", "np"]

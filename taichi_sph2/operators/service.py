@@ -57,24 +57,34 @@ def compute_layout(engine, reg, x, V, h, lam_A, domain, nl, H0, H0inv, P_prev=No
     from taichi_sph2.operators.sph2 import allocate_layout
 
     N, dim = x.shape
-    n = n_unknowns(dim)
     lay = allocate_layout(N, nl.capacity, dim)
     box = domain.box_array()
     if not diagnostics:
-        for k in ("condA", "cond", "sigma_min"):
-            lay[k][:] = np.nan
+        lay["condA"][:] = np.nan
     engine.geometry(
         x, V, nl.nbr, nl.count, box, h, float(lam_A), int(diagnostics), lay["L"], lay["gwt"], lay["G"], lay["T"],
         lay["M"], lay["condA"], lay["flags"],
     )
+    lay.update(solve_operator(engine, reg, lay, H0, H0inv, P_prev, diagnostics))
+    return lay
+
+
+def solve_operator(engine, reg, lay, H0, H0inv, P_prev=None, diagnostics=True) -> dict:
+    """The regularizer's solve operator ``R_i`` (and lam_i, ||dH_i||, kappa(M_i)) from an
+    existing layout's moment matrices: a second regularizer on the same layout (the pressure
+    solve's linear substitute) costs no second geometry pass. ``flags`` are updated in place."""
+    N, n = lay["M"].shape[0], lay["M"].shape[1]
+    out = {k: np.zeros_like(lay[k]) for k in ("R", "lam", "dH")}
+    out["cond"] = np.full(N, np.nan)
+    out["sigma_min"] = np.full(N, np.nan)
     aux_in = np.zeros((N, n, n)) if P_prev is None else np.ascontiguousarray(P_prev)
-    lay["aux_out"] = np.zeros((N, n, n))
+    out["aux_out"] = np.zeros((N, n, n))
     engine.solve_operator(
         compiled_regularizer(reg), np.ascontiguousarray(reg.params(), dtype=np.float64),
-        lay["M"], H0, H0inv, lay["R"], lay["lam"], lay["dH"], lay["cond"], lay["sigma_min"],
-        lay["flags"], aux_in, lay["aux_out"], int(diagnostics),
+        lay["M"], H0, H0inv, out["R"], out["lam"], out["dH"], out["cond"], out["sigma_min"],
+        lay["flags"], aux_in, out["aux_out"], int(diagnostics),
     )
-    return lay
+    return out
 
 
 def compute_fields(engine, reg, x, V, h, domain, nl, lay, phi, b=None):
@@ -175,9 +185,8 @@ class Operators:
     def _ppe_solve_operator(self):
         if self.linear:
             return self.layout["R"]
-        lay = compute_layout(self.engine, self._ppe_reg, self.x, self.V, self.h, self.lam_A,
-                             self.domain, self.nl, self.H0, self.H0inv, diagnostics=False)
-        return lay["R"]
+        return solve_operator(self.engine, self._ppe_reg, self.layout, self.H0, self.H0inv,
+                              diagnostics=False)["R"]
 
     def laplacian_matrix(self, clip_negative: bool = False, kind: str = "sph2"):
         """``(a_ij, diag_i)`` of ``<lap p>_i = sum_j a_ij (p_j - p_i)`` for this layout.

@@ -7,7 +7,7 @@ particle is flagged (``flags.M_SINGULAR``).
 
 import taichi as ti
 
-from taichi_sph2.regularizers.base import Regularizer
+from taichi_sph2.regularizers.base import Regularizer, check_options
 
 
 @ti.data_oriented
@@ -16,8 +16,6 @@ class NoRegularization(Regularizer):
 
     def __init__(self, dim: int, **options):
         super().__init__(dim)
-        from taichi_sph2.regularizers.base import check_options
-
         check_options(self.name, options, self.option_keys)
 
     @ti.func

@@ -55,12 +55,13 @@ def build(spec: RunSpec):
     effects = [make_effect(name, **(params or {})) for name, params in spec.effects.items()]
     pipeline = Pipeline(effects, provided=("x", "V", "ids") + tuple(sc.initial))
     ctx = StepContext(exact=sc.exact, wrap=sc.domain.wrap)
+    reg_options = dict(spec.regularizer_options)
     if spec.regularizer == "kalman":
-        spec.regularizer_options.setdefault("dt", spec.time.dt)
+        reg_options.setdefault("dt", spec.time.dt)
     if pipeline.needs_operators:
         from taichi_sph2.operators.service import Operators
 
-        ctx.ops = Operators(2, spec.kernel, spec.regularizer, spec.regularizer_options,
+        ctx.ops = Operators(2, spec.kernel, spec.regularizer, reg_options,
                             spec.h_over_dx * sc.dx, sc.dx, sc.domain, spec.capacity,
                             lam_A=spec.lam_A, on_overflow=spec.on_overflow)
     pipeline.setup(state, ctx)
@@ -102,8 +103,8 @@ def _loop(spec, sc, state, pipeline, ctx, n_steps, dt, every, out_steps, on_row,
         ctx.is_sample_step = step % every == 0 or step in out_steps or step == n_steps
         if should_stop():
             return "interrupted", {"t_stop": t, "reason": "signal"}
-        x_n = state["x"].copy()
-        u_n = state["u"].copy() if "u" in state else None
+        x_n = state["x"].copy() if ctx.is_sample_step else None  # metrics need x^n, u^n
+        u_n = state["u"].copy() if ctx.is_sample_step and "u" in state else None
         ctx.records = {}
         try:
             pipeline.run(state, ctx)
