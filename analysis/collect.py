@@ -10,7 +10,8 @@ import pandas as pd
 import yaml
 
 LABEL_KEYS = {
-    "regularizer": ("regularizer", "name"), "lam": ("regularizer", "lam"),
+    "regularizer": ("regularizer", "name"), "rule": ("regularizer", "rule"),
+    "lam": ("regularizer", "lam"),
     "scene": ("scene", "name"), "dx": ("scene", "dx"), "n": ("scene", "n"),
     "eps": ("scene", "eps"), "kernel": ("kernel", "name"), "h_over_dx": ("kernel", "h_over_dx"),
     "dt": ("time", "dt"), "study": ("study",),
@@ -39,18 +40,22 @@ def _get(cfg, path):
     return cfg
 
 
-def label_of(regularizer, lam, overrides=()) -> str:
+def label_of(regularizer, lam, overrides=(), legacy_adaptive=False) -> str:
     """``fixed(lam=1e-04)`` for the fixed ridge; otherwise the regularizer group option chosen
     on the command line (``conditioning_tau0.25``) or the name, plus any ``regularizer.key=v``
-    overrides, e.g. ``adaptive(kappa_lambda=3)``."""
+    overrides, e.g. ``adaptive_paper(kappa_lambda=3)``.
+
+    ``legacy_adaptive``: the run's config has ``regularizer.name=adaptive`` and no ``rule`` --
+    it predates the rule option (issue #9), when ``adaptive`` was the paper's lambda -- so the
+    group option ``adaptive`` is reported under its present name, ``adaptive_paper``."""
     if regularizer == "fixed" and lam is not None and not pd.isna(lam):
         return f"fixed(lam={lam:.0e})"
-    choice = str(regularizer)
+    choice = "adaptive_paper" if legacy_adaptive else str(regularizer)
     extra = []
     for ov in overrides or ():
         key, _, val = ov.lstrip("+~").partition("=")
         if key == "regularizer" and val:
-            choice = val
+            choice = "adaptive_paper" if (legacy_adaptive and val == "adaptive") else val
         elif key.startswith("regularizer."):
             extra.append(f"{key.split('.', 1)[1]}={val}")
     return choice + (f"({', '.join(extra)})" if extra else "")
@@ -82,7 +87,11 @@ def load_run(run: Path) -> tuple[dict, pd.DataFrame | None]:
     row["wall_loop_s"] = info.get("wall_loop_s")
     for name, w in (info.get("wall_per_effect_s") or {}).items():
         row[f"wall_{name}_s"] = w
-    row["label"] = label_of(row["regularizer"], row["lam"], overrides)
+    # no ``rule`` key at all (not even null): written before adaptive had rules
+    legacy = row["regularizer"] == "adaptive" and "rule" not in (cfg.get("regularizer") or {})
+    if legacy:
+        row["rule"] = "paper"
+    row["label"] = label_of(row["regularizer"], row["lam"], overrides, legacy_adaptive=legacy)
     metrics = None
     if (run / "metrics.csv").exists():
         try:

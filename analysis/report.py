@@ -127,7 +127,10 @@ def _png(fig, path, written, key, note):
 def _field_figures(runs, out, t, written):
     for scene, rs in runs.groupby("scene"):
         panels = []
-        for label in ("none", "adaptive"):
+        # the paper's rule (its config name, or adaptive(rule=paper) from an override)
+        paper = next((lb for lb in ("adaptive_paper", "adaptive(rule=paper)") if lb in set(rs["label"])),
+                     "adaptive_paper")
+        for label in ("none", paper):
             for run_dir in rs[rs["label"] == label].sort_values("status", key=lambda s: s != "ok")["run_dir"]:
                 snap = load_snapshot(run_dir, t)
                 if snap is not None:
@@ -136,8 +139,8 @@ def _field_figures(runs, out, t, written):
         if len(panels) == 2:
             _png(particle_maps(panels, "lam", "lambda_i"), out / f"fig1_lambda_{scene}.png",
                  written, f"fig1_{scene}",
-                 f"{scene}: particles coloured by lambda_i at t = {t} s (none left, adaptive "
-                 "right, shared log scale; lambda = 0 shown at the floor).")
+                 f"{scene}: particles coloured by lambda_i at t = {t} s (none left, the "
+                 "paper's adaptive rule right, shared log scale; lambda = 0 shown at the floor).")
             _png(particle_maps(panels, "e_grad", "|grad v_x error| / (U k F)"),
                  out / f"fig2_grad_error_{scene}.png", written, f"fig2_{scene}",
                  f"{scene}: per-particle grad v_x error at t = {t} s, shared log scale.")

@@ -6,7 +6,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 BASE_COLOURS = {
-    "none": "#000000", "adaptive": "#d62728", "kalman": "#9467bd", "tsvd": "#8c564b",
+    # adaptive (default rule kalman) and kalman are the same method: the same colour
+    "none": "#000000", "adaptive_paper": "#d62728", "adaptive": "#9467bd", "kalman": "#9467bd",
+    "tsvd": "#8c564b",
     "det_blend": "#e377c2", "evidence": "#17becf", "gcv": "#bcbd22",
     "conditioning": "#2ca02c", "conditioning_tau0.25": "#98df8a",
     "adaptive_operator_prior": "#ff9896",

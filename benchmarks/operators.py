@@ -49,19 +49,27 @@ def layout(dim, N, eps=0.3, seed=0):
     return x, phi, np.full(len(x), dx**dim), 1.2 * dx
 
 
-def bench(dim, N, repeat, reg="adaptive"):
+# the paper's memoryless lambda: every step pays for it (the default rule, kalman, costs the
+# same per evaluation and starts from the full inverse on a single call)
+REG, REG_OPTIONS = "adaptive", {"rule": "paper"}
+
+
+def bench(dim, N, repeat, reg=REG, opts=REG_OPTIONS):
     x, phi, V, h = layout(dim, N)
     box = [1.0] * dim
-    res = taichi_sph2.evaluate_operators(x, phi, V, h, box=box, regularizer=reg)  # warm-up
+    res = taichi_sph2.evaluate_operators(x, phi, V, h, box=box, regularizer=reg,
+                                         regularizer_options=opts)  # warm-up
     times = []
     for _ in range(repeat):
         t = time.perf_counter()
-        res = taichi_sph2.evaluate_operators(x, phi, V, h, box=box, regularizer=reg)
+        res = taichi_sph2.evaluate_operators(x, phi, V, h, box=box, regularizer=reg,
+                                             regularizer_options=opts)
         times.append(time.perf_counter() - t)
     wall = float(np.median(times))
     pairs = int(res.n_neighbors.sum())
     flops = pairs * FLOPS_PER_PAIR[dim] + len(x) * FLOPS_PER_PARTICLE[dim]
-    row = dict(dim=dim, N=len(x), regularizer=reg, wall_s=wall, us_per_particle=1e6 * wall / len(x),
+    label = reg + "".join(f"({k}={v})" for k, v in opts.items())
+    row = dict(dim=dim, N=len(x), regularizer=label, wall_s=wall, us_per_particle=1e6 * wall / len(x),
                pairs=pairs, pairs_per_s=pairs / wall, gflops=flops / wall / 1e9)
     if len(x) <= 2500:
         t = time.perf_counter()

@@ -22,8 +22,10 @@ VARIANTS = [
     ("fixed", {"lam": 1e-6}), ("fixed", {"lam": 1e-4}), ("fixed", {"lam": 1e-2}),
     ("fixed", {"lam": 1e-1}), ("fixed", {"lam": 1e-2, "form": "lavrentiev"}),
     ("fixed", {"lam": 1e-2, "prior": "operator"}),
-    ("adaptive", {}), ("adaptive", {"kappa_lambda": 3.0}), ("adaptive", {"prior": "operator"}),
-    ("adaptive", {"gamma": "frobenius"}), ("adaptive", {"h0": "continuum"}),
+    ("adaptive", {"rule": "paper"}), ("adaptive", {"rule": "paper", "kappa_lambda": 3.0}),
+    ("adaptive", {"rule": "paper", "prior": "operator"}),
+    ("adaptive", {"rule": "paper", "gamma": "frobenius"}),
+    ("adaptive", {"rule": "paper", "h0": "continuum"}),
     ("kalman", {}), ("tsvd", {}), ("det_blend", {}), ("evidence", {}), ("gcv", {}),
     ("conditioning", {}), ("hybrid", {}),
 ]

@@ -3,8 +3,9 @@
 Default: the paper's experiment, the dynamic ISPH Taylor-Green vortex with the unregularized
 full inverse (formulation.md §9.1). Examples::
 
-    python -m taichi_sph2 regularizer=adaptive
-    python -m taichi_sph2 -m regularizer=none,fixed,adaptive,kalman
+    python -m taichi_sph2 regularizer=adaptive                      # the automatic rule (kalman)
+    python -m taichi_sph2 regularizer=adaptive regularizer.rule=paper  # seed eq. (9)
+    python -m taichi_sph2 -m regularizer=none,fixed,adaptive_paper,kalman
     python -m taichi_sph2 -m regularizer=fixed regularizer.lam=1e-6,1e-4,1e-2
 """
 

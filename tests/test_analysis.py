@@ -12,7 +12,7 @@ import pytest
 from analysis import build_report, collect
 from analysis.tables import pareto_front
 
-SWEEP_ARGS = ["-m", "scene=taylor_green_kinematic", "regularizer=none,adaptive,fixed_lam1e-4",
+SWEEP_ARGS = ["-m", "scene=taylor_green_kinematic", "regularizer=none,adaptive_paper,fixed_lam1e-4",
               "scene.dx=0.1", "scene.t_end=0.3", "output.output_times=[0.1,0.2,0.29]"]
 
 
@@ -36,7 +36,7 @@ def sweep(tmp_path_factory):
 def test_collected_tables_match_each_runs_metrics(sweep):
     runs, metrics = collect([sweep / "kin"])
     assert len(runs) == 3
-    assert set(runs["label"]) == {"none", "adaptive", "fixed(lam=1e-04)"}
+    assert set(runs["label"]) == {"none", "adaptive_paper", "fixed(lam=1e-04)"}
     for _, r in runs.iterrows():
         own = pd.read_csv(Path(r["run_dir"]) / "metrics.csv")
         mine = metrics[metrics["run_dir"] == r["run_dir"]].reset_index(drop=True)
@@ -56,7 +56,7 @@ def test_report_writes_every_table_and_figure(sweep):
         ref = own[np.isclose(own["t"], row["t"])]["err_grad_vx"].iloc[0]
         assert row["err_grad_vx"] == pytest.approx(ref, rel=1e-12)
     kin = pd.read_csv(out / "kinematic_table.csv", index_col=0)
-    assert {"none", "adaptive", "fixed(lam=1e-04)"} <= set(kin.index)
+    assert {"none", "adaptive_paper", "fixed(lam=1e-04)"} <= set(kin.index)
     assert "err_grad1_vx@t=0.2" in kin.columns and "cond_max@t=0.29" in kin.columns
     for key in ("fig1_taylor_green_kinematic", "fig2_taylor_green_kinematic",
                 "fig3_taylor_green_kinematic", "fig4_taylor_green_kinematic",
@@ -71,7 +71,7 @@ def test_figures_hold_the_expected_series(sweep):
     from analysis.figures.timeseries import error_timeseries, n_series
 
     runs, metrics = collect([sweep / "kin"])
-    labels = ["none", "adaptive", "fixed(lam=1e-04)"]
+    labels = ["none", "adaptive_paper", "fixed(lam=1e-04)"]
     fig = error_timeseries(metrics, labels)
     assert n_series(fig) == 2 * 3 * 2  # (L2 + max) per panel, 2 rows x 3 regularizers
 
@@ -119,3 +119,30 @@ def test_oracle_ratios_on_a_constructed_table():
     assert tab[tab["t"] == 0.2]["oracle_lam"].iloc[0] == 1e-2
     w = worst_ratio(tab).set_index("label")
     assert w.loc["none", "worst_ratio"] == 8.0 and w.loc["none", "t"] == 0.2
+
+
+def test_runs_from_before_the_adaptive_rule_are_labelled_as_the_paper_rule(tmp_path):
+    """A run directory written before ``adaptive`` had a ``rule`` (its config has no such key)
+    ran the paper's lambda: it is reported as ``adaptive_paper``; a present run with the default
+    rule stays ``adaptive`` and one with ``rule=paper`` from the command line says so."""
+    cases = {
+        "old": ({"name": "adaptive", "kappa_lambda": 1.0}, ["regularizer=adaptive"]),
+        "old_opt": ({"name": "adaptive", "kappa_lambda": 3.0},
+                    ["regularizer=adaptive", "regularizer.kappa_lambda=3"]),
+        "new": ({"name": "adaptive", "rule": "kalman"}, ["regularizer=adaptive"]),
+        "new_paper": ({"name": "adaptive", "rule": "paper"},
+                      ["regularizer=adaptive", "regularizer.rule=paper"]),
+        "fi": ({"name": "none", "rule": None}, ["regularizer=none"]),
+    }
+    for name, (reg, overrides) in cases.items():
+        d = tmp_path / name
+        (d / ".hydra").mkdir(parents=True)
+        (d / "result.json").write_text(json.dumps({"status": "ok", "config": {"regularizer": reg}}))
+        (d / ".hydra" / "overrides.yaml").write_text("".join(f"- {o}\n" for o in overrides))
+    runs, _ = collect([tmp_path])
+    got = dict(zip(runs["run_id"], zip(runs["label"], runs["rule"])))
+    assert got["old"] == ("adaptive_paper", "paper")
+    assert got["old_opt"] == ("adaptive_paper(kappa_lambda=3)", "paper")
+    assert got["new"] == ("adaptive", "kalman")
+    assert got["new_paper"] == ("adaptive(rule=paper)", "paper")
+    assert got["fi"][0] == "none"

@@ -40,7 +40,7 @@ def test_overlays_compose(group):
 SCENES = _options("scene")
 from taichi_sph2.regularizers import REGULARIZERS  # noqa: E402
 
-REGS = sorted(REGULARIZERS)
+REGS = sorted(REGULARIZERS) + ["adaptive_paper"]  # adaptive's default rule is kalman
 
 
 @pytest.mark.parametrize("scene", SCENES)
@@ -49,7 +49,7 @@ def test_debug_tiny_runs_every_scene_with_every_regularizer(tmp_path, scene):
         result, m = run_job(tmp_path / reg, [f"scene={scene}", f"regularizer={reg}", "debug=tiny"])
         assert result["status"] in ("ok", "diverged"), (scene, reg, result["info"])
         assert m is not None and len(m) >= 1
-        assert result["config"]["regularizer"]["name"] == reg
+        assert result["config"]["regularizer"]["name"] == reg.replace("_paper", "")
 
 
 def _cli(args, cwd, env=None):

@@ -54,12 +54,12 @@ def test_fixed_large_lambda_tends_to_prior(disordered, prior):
 
 
 def test_adaptive_is_none_on_the_lattice_and_follows_eq9_off_it(perfect, disordered):
-    on = _run(perfect, "adaptive")
+    on = _run(perfect, "adaptive", rule="paper")
     assert np.abs(on.lam).max() < 1e-20
     assert np.allclose(on.x, _run(perfect).x, rtol=0, atol=1e-10 * np.abs(on.x).max())
     for kappa in (1.0, 3.0):
-        r = _run(disordered, "adaptive", kappa_lambda=kappa, lam_max=10.0)
-        reg = make_regularizer("adaptive", 2, kappa_lambda=kappa, lam_max=10.0)
+        r = _run(disordered, "adaptive", rule="paper", kappa_lambda=kappa, lam_max=10.0)
+        reg = make_regularizer("adaptive", 2, rule="paper", kappa_lambda=kappa, lam_max=10.0)
         expected = kappa * np.sum((r.M - r.H0) ** 2, axis=(1, 2)) / 3
         assert np.allclose(r.lam, expected, rtol=1e-12)
         assert np.allclose(reg.lam_np(r.M, r.H0), expected, rtol=1e-12)
@@ -70,7 +70,7 @@ def test_adaptive_is_none_on_the_lattice_and_follows_eq9_off_it(perfect, disorde
 
 
 def test_adaptive_clamps_lambda(disordered):
-    r = _run(disordered, "adaptive", lam_min=1e-3, lam_max=2e-3)
+    r = _run(disordered, "adaptive", rule="paper", lam_min=1e-3, lam_max=2e-3)
     assert r.lam.min() >= 1e-3 and r.lam.max() <= 2e-3
 
 
@@ -130,25 +130,27 @@ def _near_singular_layouts():
     return {"collinear": line, "squeezed": squeezed}
 
 
-@pytest.mark.parametrize("name", sorted(REGULARIZERS))
+@pytest.mark.parametrize("name", sorted(REGULARIZERS) + ["adaptive_paper"])
 @pytest.mark.parametrize("layout", ["collinear", "squeezed"])
 def test_every_regularizer_is_finite_on_near_singular_layouts(name, layout):
     x = _near_singular_layouts()[layout]
-    r = _run(x, name, box=None)
+    opts = {"rule": "paper"} if name == "adaptive_paper" else {}
+    r = _run(x, name.replace("_paper", ""), box=None, **opts)
     for arr in (r.gradient1, r.gradient2, r.hessian, r.laplacian):
         assert np.all(np.isfinite(arr)), f"{name} on {layout}"
     if layout == "collinear":
         assert np.all(r.flags != 0)  # every particle flagged: A_i and M_i are singular
 
 
-LINEAR = ["none", "fixed", "adaptive", "tsvd", "det_blend"]
+LINEAR = [("none", {}), ("fixed", {}), ("adaptive", {"rule": "paper"}),
+          ("adaptive", {"rule": "conditioning"}), ("tsvd", {}), ("det_blend", {})]
 
 
-@pytest.mark.parametrize("name", LINEAR)
-def test_linear_regularizers_keep_the_laplacian_linear(disordered, name):
+@pytest.mark.parametrize("name,opts", LINEAR)
+def test_linear_regularizers_keep_the_laplacian_linear(disordered, name, opts):
     rng = np.random.default_rng(2)
     p1, p2 = rng.normal(size=(2, len(disordered)))
-    r = _run(disordered, name, values=np.stack([p1, p2, 2.0 * p1 - 3.0 * p2], 1))
+    r = _run(disordered, name, values=np.stack([p1, p2, 2.0 * p1 - 3.0 * p2], 1), **opts)
     combo = 2.0 * r.laplacian[:, 0] - 3.0 * r.laplacian[:, 1]
     assert np.allclose(r.laplacian[:, 2], combo, rtol=0, atol=EXACT_REL * np.abs(combo).max())
 
@@ -165,9 +167,12 @@ def test_lambda_sweep_compiles_once(disordered):
 @pytest.mark.parametrize(
     "name,opts,match",
     [("fixed", {"lam": -1}, "lam"), ("fixed", {"form": "x"}, "form"), ("fixed", {"mu": 1}, "mu"),
-     ("adaptive", {"h0": "hex"}, "h0"), ("kalman", {"variant": "v"}, "variant"),
+     ("adaptive", {"rule": "paper", "h0": "hex"}, "h0"), ("kalman", {"variant": "v"}, "variant"),
      ("tsvd", {"kappa_ratio": 0.5}, "kappa_ratio"), ("det_blend", {"alpha": 2}, "alpha"),
-     ("adaptive", {"gamma": "x"}, "gamma")],
+     ("adaptive", {"rule": "paper", "gamma": "x"}, "gamma"),
+     ("adaptive", {"rule": "oracle"}, r"regularizer.rule='oracle' is not one of \['conditioning', 'kalman', 'paper'\]"),
+     ("adaptive", {"kappa_lambda": 3.0}, r"adaptive \(rule='kalman'\).*kappa_lambda"),
+     ("fixed", {"rule": "paper"}, "only regularizer=adaptive takes a rule")],
 )
 def test_bad_options_name_the_key(name, opts, match):
     with pytest.raises(ValueError, match=match):
@@ -187,6 +192,23 @@ def test_data_driven_regularizers_are_exact_on_quadratics_and_react_to_noise(dis
     inner = np.all(np.abs(c) < 0.5 - 3 * DX, axis=1)
     assert np.abs(r.hessian[inner, :, :, 0] - Q).max() < 1e-6
     assert np.median(r.lam_fields[inner, 1]) > 100 * max(np.median(r.lam_fields[inner, 0]), 1e-12)
+
+
+def test_adaptive_rules_are_the_named_methods(disordered):
+    """``adaptive`` is the issue #9 winner (the Kalman history) by default and the paper's rule
+    with ``rule=paper``: the same numbers as the classes it names."""
+    from taichi_sph2.regularizers import AdaptiveBayes, ConditioningRidge, KalmanHistory
+
+    assert type(make_regularizer("adaptive", 2)) is KalmanHistory
+    assert type(make_regularizer("adaptive", 2, rule="paper")) is AdaptiveBayes
+    assert type(make_regularizer("adaptive", 2, rule="conditioning", tau=0.2)) is ConditioningRidge
+    paper = _run(disordered, "adaptive", rule="paper")
+    assert np.abs(paper.lam).max() > 0  # the paper's lambda is active off the lattice
+    for name, opts, ref in [("adaptive", {"rule": "paper"}, paper),
+                            ("adaptive", {"rule": "conditioning"}, _run(disordered, "conditioning")),
+                            ("adaptive", {}, _run(disordered, "kalman"))]:
+        r = _run(disordered, name, **opts)
+        assert np.array_equal(r.x, ref.x) and np.array_equal(r.lam, ref.lam)
 
 
 def test_conditioning_rule_limits(perfect, disordered):
@@ -257,3 +279,34 @@ def test_kalman_gain_depends_only_on_the_ratio_of_process_to_measurement_noise(d
             x = x + 0.02 * DX * np.sin(5 * x + step)
         outs.append(r.x)
     assert np.allclose(outs[0], outs[1], rtol=1e-6, atol=1e-8 * np.abs(outs[0]).max())
+
+
+def test_kalman_conditioning_gate_limits(disordered):
+    """With the gate, a particle whose stencil is at least tau times as well conditioned as the
+    lattice gets r = r_min: the update is the full inverse whatever the carried mean; where
+    sigma_min(M) < tau sigma_0 the measurement noise is the ungated one times the gate."""
+    V = np.full(len(disordered), DX**2)
+    ids = np.arange(len(disordered))
+    fi = _run(disordered)
+    s0 = np.linalg.svd(fi.H0, compute_uv=False).min()
+    smin = np.linalg.svd(fi.M, compute_uv=False)[:, -1]
+    tau = float(np.median(smin / s0))  # half the particles on either side of the gate
+    opts = dict(tau=tau, r_min=1e-300)
+    first = _run(disordered, "kalman", **opts)
+    rng = np.random.default_rng(5)
+    state = {**first.state, "mean": first.state["mean"] + rng.normal(size=first.state["mean"].shape)}
+    r = taichi_sph2.evaluate_operators(disordered, _field(disordered), V, H, box=[1, 1],
+                                       regularizer="kalman", regularizer_options=opts,
+                                       state=state, particle_ids=ids)
+    ungated = taichi_sph2.evaluate_operators(disordered, _field(disordered), V, H, box=[1, 1],
+                                             regularizer="kalman", regularizer_options=dict(r_min=1e-300),
+                                             state=state, particle_ids=ids)
+    well = smin >= tau * s0
+    assert well.any() and (~well).any()
+    assert np.allclose(r.x[well], fi.x[well], rtol=1e-7, atol=1e-7 * np.abs(fi.x).max())
+    assert np.abs(ungated.x[well] - fi.x[well]).max() > 1e-3 * np.abs(fi.x).max()  # not by accident
+    gate = 1.0 - smin**2 / (tau * s0) ** 2
+    # lam reports r / mean(diag P^-); P^- is the same for both (same state): the ratio is the gate
+    assert np.allclose(r.lam[~well], gate[~well] * ungated.lam[~well], rtol=1e-8)
+    with pytest.raises(ValueError, match="regularizer.tau"):
+        make_regularizer("kalman", 2, tau=-1.0)

@@ -172,7 +172,7 @@ def test_kinematic_tgv_reproduces_the_formulations_surrogate_numbers(tmp_path):
     common = ["scene=taylor_green_kinematic", "scene.t_end=0.4", "output.output_times=[0.2,0.29,0.4]",
               "output.snapshots=false"]
     _, fi = run_job(tmp_path / "fi", common)
-    _, ad = run_job(tmp_path / "ad", common + ["regularizer=adaptive"])
+    _, ad = run_job(tmp_path / "ad", common + ["regularizer=adaptive_paper"])
 
     def at(m, t, col):
         return float(m[np.isclose(m["t"], t)][col].iloc[0])

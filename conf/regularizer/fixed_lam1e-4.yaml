@@ -1,5 +1,5 @@
 # fixed ridge at lambda = 1e-4: one point of the paper's fixed-lambda sweep, so that one
-# multirun over the regularizer group covers none, the lambda grid, adaptive and kalman.
+# multirun over the regularizer group covers none, the lambda grid, adaptive_paper and kalman.
 defaults:
   - fixed
   - _self_

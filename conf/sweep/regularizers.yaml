@@ -4,4 +4,4 @@ hydra:
   mode: MULTIRUN
   sweeper:
     params:
-      regularizer: none,fixed,adaptive,kalman,tsvd,det_blend,evidence,gcv,conditioning
+      regularizer: none,fixed,adaptive,adaptive_paper,tsvd,det_blend,evidence,gcv,conditioning

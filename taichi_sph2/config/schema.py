@@ -39,6 +39,7 @@ class RegularizerConf:
     form: Optional[str] = None
     gamma: Optional[str] = None
     prior: Optional[str] = None
+    rule: Optional[str] = None
     kappa_lambda: Optional[float] = None
     lam_min: Optional[float] = None
     lam_max: Optional[float] = None

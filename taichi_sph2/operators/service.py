@@ -115,11 +115,13 @@ class Operators:
     mean per named field ``group`` (the covariance recursion is data-independent, so one P per
     particle serves every group); stateless runs allocate no such state. The pressure solve
     needs a solve operator linear in y: affine or data-driven regularizers are replaced there
-    by ``ppe_regularizer`` (default: the paper's memoryless ``adaptive``), formulation §7.4.4.
+    by ``ppe_regularizer`` (name, options); default the paper's memoryless rule
+    (``adaptive``, ``rule=paper``), formulation §7.4.4.
     """
 
     def __init__(self, dim, kernel, regularizer, regularizer_options, h, dx, domain,
-                 capacity=None, lam_A=0.0, on_overflow="grow", ppe_regularizer="adaptive"):
+                 capacity=None, lam_A=0.0, on_overflow="grow",
+                 ppe_regularizer=("adaptive", {"rule": "paper"})):
         from taichi_sph2.regularizers import make_regularizer
 
         self.dim, self.kernel_name, self.h, self.dx = dim, kernel, float(h), float(dx)
@@ -132,7 +134,9 @@ class Operators:
         self.on_overflow = on_overflow
         self.stateful = bool(self.reg.affine)
         self.linear = not (self.reg.affine or self.reg.data_driven)
-        self._ppe_reg = None if self.linear else make_regularizer(ppe_regularizer, dim)
+        ppe_name, ppe_options = ppe_regularizer
+        self._ppe_reg = (None if self.linear
+                         else make_regularizer(ppe_name, dim, **dict(ppe_options)))
         self._P = None
         self._means: dict[str, np.ndarray] = {}
         self.layout = None

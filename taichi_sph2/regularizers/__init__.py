@@ -1,6 +1,19 @@
 """Regularizers of the moment-matrix inverse problem, one file per method (formulation.md §6-8).
 
 ``make_regularizer(name, dim, **options)`` is the registry used by the API and the config.
+
+``adaptive`` is the automatic choice of the regularization and takes a ``rule`` (issue #9,
+docs/automatic_regularizer.md):
+
+* ``kalman`` (default, the oracle study's winner): the appendix's local-level filter
+  (:class:`~taichi_sph2.regularizers.kalman.KalmanHistory`, decoupled variant, prior_var 0.01);
+* ``paper``: the paper's memoryless lambda_i = ||H_i - H0||_F^2 / n (seed eq. (9),
+  :class:`~taichi_sph2.regularizers.adaptive.AdaptiveBayes`);
+* ``conditioning``: the best memoryless rule of the study, lambda from sigma_min(M_i)
+  (:class:`~taichi_sph2.regularizers.conditioning.ConditioningRidge`).
+
+The other options are those of the rule's class; ``kalman`` and ``conditioning`` stay
+available under their own names as well.
 """
 
 from taichi_sph2.regularizers.base import Regularizer
@@ -23,10 +36,39 @@ REGULARIZERS: dict[str, type[Regularizer]] = {
 }
 
 
-def make_regularizer(name: str, dim: int, **options) -> Regularizer:
+#: ``regularizer=adaptive rule=...`` (issue #9)
+ADAPTIVE_RULES: dict[str, type[Regularizer]] = {
+    "kalman": KalmanHistory, "paper": AdaptiveBayes, "conditioning": ConditioningRidge,
+}
+DEFAULT_ADAPTIVE_RULE = "kalman"
+
+
+def regularizer_class(name: str, options: dict | None = None) -> type[Regularizer]:
+    """The class ``make_regularizer(name, ..., **options)`` builds (``adaptive`` resolves its
+    ``rule``); raises a ValueError naming the key and the allowed values."""
     if name not in REGULARIZERS:
         raise ValueError(f"regularizer={name!r} is not one of {sorted(REGULARIZERS)}")
-    return REGULARIZERS[name](dim, **options)
+    if name != "adaptive":
+        return REGULARIZERS[name]
+    rule = (options or {}).get("rule") or DEFAULT_ADAPTIVE_RULE
+    if rule not in ADAPTIVE_RULES:
+        raise ValueError(f"regularizer.rule={rule!r} is not one of {sorted(ADAPTIVE_RULES)}")
+    return ADAPTIVE_RULES[rule]
 
 
-__all__ = ["REGULARIZERS", "Regularizer", "make_regularizer"]
+def make_regularizer(name: str, dim: int, **options) -> Regularizer:
+    cls = regularizer_class(name, options)
+    if name == "adaptive":
+        rule = options.pop("rule", None) or DEFAULT_ADAPTIVE_RULE
+        try:
+            return cls(dim, **options)
+        except ValueError as exc:
+            raise ValueError(f"regularizer=adaptive (rule={rule!r}): {exc}") from exc
+    if "rule" in options:
+        raise ValueError(f"regularizer {name!r} got unknown option(s) ['rule']; "
+                         "only regularizer=adaptive takes a rule")
+    return cls(dim, **options)
+
+
+__all__ = ["ADAPTIVE_RULES", "DEFAULT_ADAPTIVE_RULE", "REGULARIZERS", "Regularizer",
+           "make_regularizer", "regularizer_class"]

@@ -24,6 +24,14 @@ Variants (``variant``):
   the formulation's "prior variance of the Hessian" reading (~100 for k = pi) trusted the
   prediction far too much and lagged the evolving Hessian.
 
+Conditioning gate (``tau``, off by default): ``r_k`` is multiplied by
+``max(0, 1 - sigma_min(M_k)^2 / (tau sigma_0)^2)`` (sigma_0 = sigma_min(H0), as in
+``conditioning``). Where the stencil is at least ``tau`` times as well conditioned as the
+lattice, r_k = r_min: the gain is M_k^-1, the estimate the full inverse and P collapses; the
+history then carries that last well-posed Hessian through the steps in which M_k degenerates.
+``||dH||`` measures disorder, not ill-conditioning (issue #9), so the ungated filter also
+blends a well-posed measurement with its lagging prediction.
+
 ``r_k`` is floored at ``r_min`` so S stays invertible. ``lam_i`` reports the effective ratio
 ``r_k / mean(diag P^-)`` (the lambda = alpha / beta analogue).
 """
@@ -31,7 +39,7 @@ Variants (``variant``):
 import numpy as np
 import taichi as ti
 
-from taichi_sph2.linalg.dense import gauss_jordan
+from taichi_sph2.linalg.dense import gauss_jordan, singular_value_range
 from taichi_sph2.operators.flags import SINGULAR_TOL
 from taichi_sph2.regularizers.base import Regularizer, check_options
 
@@ -42,11 +50,11 @@ VARIANTS = ("literal", "decoupled")
 class KalmanHistory(Regularizer):
     name = "kalman"
     affine = True
-    option_keys = ("variant", "alpha", "q", "prior_var", "dt", "r_min", "p0")
+    option_keys = ("variant", "alpha", "q", "prior_var", "dt", "r_min", "p0", "tau")
 
     def __init__(self, dim: int, variant: str = "decoupled", alpha: float = 1e-2,
                  q: float = 1.0, prior_var: float = 0.01, dt: float = 1e-3,
-                 r_min: float = 1e-12, p0: float = 1e-6, **extra):
+                 r_min: float = 1e-12, p0: float = 1e-6, tau: float | None = None, **extra):
         check_options(self.name, extra, ())
         super().__init__(dim)
         if variant not in VARIANTS:
@@ -55,9 +63,13 @@ class KalmanHistory(Regularizer):
         for k, v in vals.items():
             if not (np.isfinite(v) and float(v) > 0.0):
                 raise ValueError(f"regularizer.{k}={v} must be a finite number > 0")
+        if tau is not None and not (np.isfinite(tau) and float(tau) > 0.0):
+            raise ValueError(f"regularizer.tau={tau} must be a finite number > 0 or null (no gate)")
         self.variant = variant
         for k, v in vals.items():
             setattr(self, k, float(v))
+        self.tau = None if tau is None else float(tau)
+        self.sigma0 = None  # set by the caller from H0 (lattice_operator); used by the gate
         self.initialising = True  # set by the caller: True for the first step (no state yet)
 
     def static_key(self) -> tuple:
@@ -68,7 +80,12 @@ class KalmanHistory(Regularizer):
             q, r_scale = 1.0 / self.alpha, 1.0 / self.alpha
         else:
             q, r_scale = self.q * self.dt, self.prior_var
-        return np.array([0.0 if self.initialising else 1.0, q, r_scale, self.r_min, self.p0])
+        gate = 0.0
+        if self.tau is not None:
+            if self.sigma0 is None:
+                raise RuntimeError("KalmanHistory.sigma0 must be set from H0 before use (tau)")
+            gate = self.tau * self.sigma0
+        return np.array([0.0 if self.initialising else 1.0, q, r_scale, self.r_min, self.p0, gate])
 
     @ti.func
     def _q_matrix(self, q):
@@ -94,7 +111,11 @@ class KalmanHistory(Regularizer):
         else:
             Pm = ti.Matrix([[aux_in[i, r, c] for c in ti.static(range(n))] for r in ti.static(range(n))])
             Pm += self._q_matrix(p[1])
-            r = ti.max(p[2] * (M - H0).norm_sqr() / n, p[3])
+            r = p[2] * (M - H0).norm_sqr() / n
+            if p[5] > 0.0:  # conditioning gate
+                smin, _ = singular_value_range(M)
+                r *= ti.max(1.0 - smin * smin / (p[5] * p[5]), 0.0)
+            r = ti.max(r, p[3])
             S = M @ Pm @ M.transpose() + r * I
             Kt, rel = gauss_jordan(S, M @ Pm)  # S symmetric: K^T = S^-1 H P^-
             K = Kt.transpose()

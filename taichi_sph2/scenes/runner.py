@@ -9,6 +9,7 @@ import numpy as np
 
 from taichi_sph2.effects import ParticleState, Pipeline, StepContext, make_effect
 from taichi_sph2.metrics.operators import flow_metrics, layout_metrics, operator_metrics
+from taichi_sph2.regularizers import regularizer_class
 from taichi_sph2.time.stepping import TimeStepping
 
 SCENES = ("taylor_green", "taylor_green_kinematic", "taylor_green_shifted", "static_disorder")
@@ -56,8 +57,9 @@ def build(spec: RunSpec):
     pipeline = Pipeline(effects, provided=("x", "V", "ids") + tuple(sc.initial))
     ctx = StepContext(exact=sc.exact, wrap=sc.domain.wrap)
     reg_options = dict(spec.regularizer_options)
-    if spec.regularizer == "kalman":
-        reg_options.setdefault("dt", spec.time.dt)
+    if "dt" in regularizer_class(spec.regularizer, reg_options).option_keys:
+        # kalman's Q = q dt: the step the run will take (CFL mode resolves it from the scene)
+        reg_options.setdefault("dt", spec.time.resolve(sc.t_end, sc.exact, spec.h_over_dx * sc.dx)[0])
     if pipeline.needs_operators:
         from taichi_sph2.operators.service import Operators
 

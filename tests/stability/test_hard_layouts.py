@@ -20,7 +20,9 @@ from taichi_sph2.particles.domain import Domain
 from taichi_sph2.particles.lattice import lattice, perturbed_lattice
 from taichi_sph2.regularizers import REGULARIZERS
 
-REGS = sorted(REGULARIZERS)
+# every method once: the registry names at their defaults (adaptive: its default rule) and
+# the paper's adaptive rule under its config name
+REGS = sorted(REGULARIZERS) + ["adaptive_paper"]
 K = 2 * np.pi
 N = 32
 DX = 1.0 / N
@@ -39,9 +41,10 @@ def _rel(a, b):
 
 def _eval(x, reg, h_over_dx=1.2, box=(1.0, 1.0), **kw):
     phi, g, lap = _field(x)
+    reg, opts = ("adaptive", {"rule": "paper"}) if reg == "adaptive_paper" else (reg, {})
     r = taichi_sph2.evaluate_operators(x, phi, np.full(len(x), DX * DX), h_over_dx * DX,
                                        box=list(box) if box else None, regularizer=reg,
-                                       dx=DX, **kw)
+                                       regularizer_options=opts, dx=DX, **kw)
     return r, g, lap
 
 
@@ -130,14 +133,14 @@ def test_large_2d_layout_and_3d_disordered_box():
     x = Domain.from_box(2, [1, 1]).wrap(perturbed_lattice([n, n], dx, 0.5, seed=1))
     phi, g, _ = _field(x)
     r = taichi_sph2.evaluate_operators(x, phi, np.full(len(x), dx * dx), 1.2 * dx, box=[1, 1],
-                                       regularizer="adaptive")
+                                       regularizer="adaptive", regularizer_options={"rule": "paper"})
     assert _finite(r) and _rel(r.gradient2, g) < 1e-3
     m = 14
     x3 = Domain.from_box(3, [1, 1, 1]).wrap(perturbed_lattice([m] * 3, 1 / m, 0.5, seed=2))
     phi3 = np.sin(K * x3[:, 0]) * np.cos(K * x3[:, 1]) * np.cos(K * x3[:, 2])
-    for reg in ("none", "adaptive", "tsvd"):
+    for reg, opts in (("none", {}), ("adaptive", {"rule": "paper"}), ("tsvd", {})):
         r3 = taichi_sph2.evaluate_operators(x3, phi3, np.full(len(x3), m**-3.0), 1.2 / m,
-                                            box=[1, 1, 1], regularizer=reg)
+                                            box=[1, 1, 1], regularizer=reg, regularizer_options=opts)
         assert _finite(r3)
         lap_ex = -3 * K * K * phi3
         assert _rel(r3.laplacian, lap_ex) < 0.5
