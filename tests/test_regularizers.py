@@ -85,14 +85,14 @@ def test_one_kalman_step_is_the_corrected_map_formula(disordered):
     """P^- = alpha^-1 I (literal variant, zero previous P) and mean x_bar: one update equals
     x_bar + (H^T H + lam I)^-1 H^T (y - H x_bar), lam = ||dH||^2 / n (formulation §7.2)."""
     alpha = 0.5
-    first = _run(disordered, "kalman", variant="literal", alpha=alpha, r_min=1e-300)
+    first = _run(disordered, "kalman", variant="literal", alpha=alpha, r_min=1e-300, tau=np.inf)
     rng = np.random.default_rng(0)
     x_bar = rng.normal(size=first.state["mean"].shape)
     state = {"mean": x_bar, "P": np.zeros_like(first.state["P"]), "ids": first.state["ids"]}
     v = _field(disordered)
     r = taichi_sph2.evaluate_operators(
         disordered, v, np.full(len(disordered), DX**2), H, box=[1, 1], regularizer="kalman",
-        regularizer_options=dict(variant="literal", alpha=alpha, r_min=1e-300), state=state,
+        regularizer_options=dict(variant="literal", alpha=alpha, r_min=1e-300, tau=np.inf), state=state,
     )
     lam = np.sum((r.M - r.H0) ** 2, axis=(1, 2)) / 3
     xb = x_bar[:, 0, :]
@@ -299,7 +299,7 @@ def test_kalman_conditioning_gate_limits(disordered):
                                        regularizer="kalman", regularizer_options=opts,
                                        state=state, particle_ids=ids)
     ungated = taichi_sph2.evaluate_operators(disordered, _field(disordered), V, H, box=[1, 1],
-                                             regularizer="kalman", regularizer_options=dict(r_min=1e-300),
+                                             regularizer="kalman", regularizer_options=dict(r_min=1e-300, tau=np.inf),
                                              state=state, particle_ids=ids)
     well = smin >= tau * s0
     assert well.any() and (~well).any()
@@ -308,5 +308,6 @@ def test_kalman_conditioning_gate_limits(disordered):
     gate = 1.0 - smin**2 / (tau * s0) ** 2
     # lam reports r / mean(diag P^-); P^- is the same for both (same state): the ratio is the gate
     assert np.allclose(r.lam[~well], gate[~well] * ungated.lam[~well], rtol=1e-8)
-    with pytest.raises(ValueError, match="regularizer.tau"):
-        make_regularizer("kalman", 2, tau=-1.0)
+    for bad in (-1.0, 0.0, np.nan):
+        with pytest.raises(ValueError, match="regularizer.tau"):
+            make_regularizer("kalman", 2, tau=bad)

@@ -8,4 +8,4 @@ q: 1.0
 prior_var: 0.01   # with q: only q*dt/prior_var matters (oracle study, issue #9)
 r_min: 1.0e-12
 p0: 1.0e-6
-tau: null         # conditioning gate of r_k (null: off); see kalman.py
+tau: 0.3          # conditioning gate of r_k (.inf: off, the seed); see kalman.py

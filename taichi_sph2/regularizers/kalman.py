@@ -24,13 +24,17 @@ Variants (``variant``):
   the formulation's "prior variance of the Hessian" reading (~100 for k = pi) trusted the
   prediction far too much and lagged the evolving Hessian.
 
-Conditioning gate (``tau``, off by default): ``r_k`` is multiplied by
+Conditioning gate (``tau``, default 0.3; ``tau = inf`` turns it off): ``r_k`` is multiplied by
 ``max(0, 1 - sigma_min(M_k)^2 / (tau sigma_0)^2)`` (sigma_0 = sigma_min(H0), as in
 ``conditioning``). Where the stencil is at least ``tau`` times as well conditioned as the
-lattice, r_k = r_min: the gain is M_k^-1, the estimate the full inverse and P collapses; the
-history then carries that last well-posed Hessian through the steps in which M_k degenerates.
-``||dH||`` measures disorder, not ill-conditioning (issue #9), so the ungated filter also
-blends a well-posed measurement with its lagging prediction.
+lattice, r_k = r_min: the gain is M_k^-1, the estimate is the full inverse and P collapses;
+the history then carries that last well-posed Hessian through the steps in which M_k
+degenerates. ``||dH||`` measures disorder, not ill-conditioning (issue #9), so without the
+gate the filter also blends well-posed measurements with its lagging prediction: in the
+shifted dynamic TGV that made the Laplacian 1.12x worse than the full inverse at t = 0.2 s;
+with tau = 0.3 it is within 1.02x there, and the kinematic family stays within 1.17x of the
+oracle (docs/automatic_regularizer.md; tau = 0.1 ... 0.6 tried). The seed's formulas are
+``variant=literal, tau=inf``.
 
 ``r_k`` is floored at ``r_min`` so S stays invertible. ``lam_i`` reports the effective ratio
 ``r_k / mean(diag P^-)`` (the lambda = alpha / beta analogue).
@@ -54,7 +58,7 @@ class KalmanHistory(Regularizer):
 
     def __init__(self, dim: int, variant: str = "decoupled", alpha: float = 1e-2,
                  q: float = 1.0, prior_var: float = 0.01, dt: float = 1e-3,
-                 r_min: float = 1e-12, p0: float = 1e-6, tau: float | None = None, **extra):
+                 r_min: float = 1e-12, p0: float = 1e-6, tau: float = 0.3, **extra):
         check_options(self.name, extra, ())
         super().__init__(dim)
         if variant not in VARIANTS:
@@ -63,12 +67,12 @@ class KalmanHistory(Regularizer):
         for k, v in vals.items():
             if not (np.isfinite(v) and float(v) > 0.0):
                 raise ValueError(f"regularizer.{k}={v} must be a finite number > 0")
-        if tau is not None and not (np.isfinite(tau) and float(tau) > 0.0):
-            raise ValueError(f"regularizer.tau={tau} must be a finite number > 0 or null (no gate)")
+        if not (float(tau) > 0.0):  # also rejects NaN; inf is allowed (no gate)
+            raise ValueError(f"regularizer.tau={tau} must be > 0 (inf: no gate)")
         self.variant = variant
         for k, v in vals.items():
             setattr(self, k, float(v))
-        self.tau = None if tau is None else float(tau)
+        self.tau = float(tau)
         self.sigma0 = None  # set by the caller from H0 (lattice_operator); used by the gate
         self.initialising = True  # set by the caller: True for the first step (no state yet)
 
@@ -80,8 +84,8 @@ class KalmanHistory(Regularizer):
             q, r_scale = 1.0 / self.alpha, 1.0 / self.alpha
         else:
             q, r_scale = self.q * self.dt, self.prior_var
-        gate = 0.0
-        if self.tau is not None:
+        gate = 0.0  # 0: no gate in the kernel
+        if np.isfinite(self.tau):
             if self.sigma0 is None:
                 raise RuntimeError("KalmanHistory.sigma0 must be set from H0 before use (tau)")
             gate = self.tau * self.sigma0
