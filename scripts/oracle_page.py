@@ -1,13 +1,17 @@
 """Build docs/automatic_regularizer.md from the oracle-study reports (issue #9).
 
-    python -m taichi_sph2 experiment=oracle_kinematic hydra.sweep.dir=runs/oracle_kin
-    python -m taichi_sph2 experiment=oracle_static hydra.sweep.dir=runs/oracle_static
-    python -m analysis report runs/oracle_kin -o runs/oracle_kin/report
-    python -m analysis report runs/oracle_static -o runs/oracle_static/report
-    python -m taichi_sph2 -m scene=taylor_green_shifted regularizer=none,adaptive,fixed_lam1e-4,kalman,conditioning study=tgv_shifted hydra.sweep.dir=runs/shift
-    python -m taichi_sph2 -m scene=taylor_green_shifted regularizer=fixed_lam1e-6,fixed_lam1e-5,fixed_lam1e-3,fixed_lam1e-2,fixed_lam1e-1 study=tgv_shifted hydra.sweep.dir=runs/shift_fixed
-    python -m analysis report runs/shift runs/shift_fixed -o runs/shift_all_report
-    python scripts/oracle_page.py runs/oracle_kin/report runs/oracle_static/report runs/shift_all_report > docs/automatic_regularizer.md
+    R=runs/oracle
+    python -m taichi_sph2 experiment=oracle_kinematic hydra.sweep.dir=$R/okin
+    python -m taichi_sph2 experiment=oracle_holdout hydra.sweep.dir=$R/ohold
+    python -m taichi_sph2 experiment=oracle_static hydra.sweep.dir=$R/ostatic
+    python -m taichi_sph2 experiment=paper_tgv hydra.sweep.dir=$R/dyn
+    python -m taichi_sph2 experiment=paper_tgv regularizer=kalman_ungated,conditioning hydra.sweep.dir=$R/dyn_extra
+    python -m taichi_sph2 -m scene=taylor_green_shifted regularizer=none,adaptive_paper,fixed_lam1e-4,kalman,kalman_ungated,conditioning study=tgv_shifted hydra.sweep.dir=$R/shift
+    python -m taichi_sph2 -m scene=taylor_green_shifted regularizer=fixed_lam1e-6,fixed_lam1e-5,fixed_lam1e-3,fixed_lam1e-2,fixed_lam1e-1 study=tgv_shifted hydra.sweep.dir=$R/shift_fixed
+    for d in okin ohold ostatic; do python -m analysis report $R/$d -o $R/$d/report; done
+    python -m analysis report $R/dyn $R/dyn_extra -o $R/dyn/report
+    python -m analysis report $R/shift $R/shift_fixed -o $R/shift_all_report
+    python scripts/oracle_page.py $R/okin/report $R/ohold/report $R/ostatic/report $R/dyn/report $R/shift_all_report > docs/automatic_regularizer.md
 """
 
 import sys
@@ -15,15 +19,25 @@ from pathlib import Path
 
 import pandas as pd
 
-CANDIDATES = ["none", "adaptive", "adaptive_operator_prior", "conditioning", "conditioning_tau0.25",
-              "hybrid", "evidence", "gcv", "tsvd", "kalman"]
+CANDIDATES = ["none", "adaptive_paper", "adaptive_operator_prior", "conditioning", "evidence_pooled",
+              "conditioning_tau0.25", "hybrid", "evidence", "gcv", "tsvd", "kalman",
+              "kalman_ungated"]
+#: the full inverse counts as stable where it is within this factor of the oracle
+FI_STABLE = 1.1
 
 
 def short(case: str) -> str:
-    return (case.replace("experiment=oracle_kinematic ", "").replace("experiment=oracle_static ", "")
+    for exp in ("oracle_kinematic", "oracle_static", "oracle_holdout"):
+        case = case.replace(f"experiment={exp} ", "")
+    return (case.replace("experiment=paper_tgv", "paper set-up (no shifting)")
+            .replace("scene=taylor_green_shifted study=tgv_shifted", "PS-A shifting")
             .replace("kernel.h_over_dx=", "h/dx=").replace("scene.k=3.141592653589793", "k=π")
             .replace("scene.k=6.283185307179586", "k=2π").replace("scene.k=12.566370614359172", "k=4π")
-            .replace("scene.", ""))
+            .replace("scene.k=9.42477796076938", "k=3π").replace("scene.", ""))
+
+
+def _table(rep: Path, err: str) -> pd.DataFrame:
+    return pd.read_csv(rep / f"oracle_{err}.csv", index_col=0)
 
 
 def worst(rep: Path, err: str):
@@ -34,43 +48,70 @@ def worst(rep: Path, err: str):
 
 
 def per_time(rep: Path, err: str, label: str):
-    t = pd.read_csv(rep / f"oracle_{err}.csv", index_col=0)
+    t = _table(rep, err)
     t = t[t["label"] == label].copy()
     t["case"] = t["case"].map(short)
     return t.pivot_table(index="t", columns="case", values="ratio").to_markdown(floatfmt=".2f")
 
 
-def main(kin, static, dyn):
-    kin, static, dyn = Path(kin), Path(static), Path(dyn)
+def against_fi(reps: dict[str, Path], labels=("kalman", "kalman_ungated", "conditioning")):
+    """Worst err(label) / err(none) over the (case, t) where the full inverse is stable
+    (within FI_STABLE of the oracle), per validation family and error."""
+    rows = []
+    for fam, rep in reps.items():
+        for err in ("err_lap_vx", "err_grad_vx"):
+            t = _table(rep, err)
+            fi = t[t["label"] == "none"].set_index(["case", "t"])
+            stable = fi[fi["ratio"] <= FI_STABLE]
+            for lab in labels:
+                c = t[t["label"] == lab].set_index(["case", "t"])
+                both = c.join(stable[["error"]], rsuffix="_fi", how="inner")
+                if both.empty:
+                    continue
+                q = both["error"] / both["error_fi"]
+                (case, tt) = q.idxmax()
+                rows.append({"family": fam, "error": err, "label": lab, "n_points": len(q),
+                             "worst_vs_FI": q.max(), "where": f"{short(case)}, t = {tt:g}"})
+    return pd.DataFrame(rows).to_markdown(index=False, floatfmt=".3f")
+
+
+def main(kin, hold, static, dyn, shift):
+    kin, hold, static, dyn, shift = map(Path, (kin, hold, static, dyn, shift))
     verdict = (Path(__file__).parent / "oracle_verdict.md").read_text().strip()
     print(f"""# An automatic regularizer: the oracle study (issue #9)
 
 Produced by the commands in `scripts/oracle_page.py` with the code of this commit. The
 *oracle* is, per case and output time, the best fixed λ of the log grid 1e-6 … 1e-1 chosen
 afterwards; every entry is a regularizer's relative L2 error divided by the oracle's
-(< 1 beats it). Goal: ERR ∇²v_x within 1.2× and ERR ∇v_x within 1.1× at every time, every case.
+(< 1 beats it). Goal: ERR ∇²v_x within 1.2× and ERR ∇v_x within 1.1× at every time, every case,
+and never worse than the full inverse where that is stable.
 
 ## Candidates
 
-* `adaptive`: the paper's λ_i = ‖H_i − H0‖²_F / n with the zero prior;
+* `kalman` — **the default rule of `regularizer=adaptive`** since this study: the appendix's
+  local-level filter, decoupled variant, Q = q Δt Γ⁻¹ (q = 1), R = prior_var ‖ΔH‖²/n
+  (prior_var = 0.01), times the conditioning gate max(0, 1 − σ_min(M_i)²/(τσ0)²) with τ = 0.3
+  (σ0 = σ_min(H0)): where the stencil is well conditioned the update is the full inverse, where
+  it degenerates the filter carries the particle's last well-posed Hessian
+  (`taichi_sph2/regularizers/kalman.py`);
+* `kalman_ungated`: the same filter without the gate (τ = ∞; the default before the gate);
+* `adaptive_paper` (`adaptive` with `rule=paper`): the paper's λ_i = ‖H_i − H0‖²_F / n, zero prior;
 * `adaptive_operator_prior`: the same λ, prior x̄ = H0⁻¹y;
-* `conditioning` (new): λ_i = s σ0² max(0, 1 − σ_min(M_i)² / (τσ0)²), σ0 = σ_min(H0),
-  τ = 0.1, s = τ²/4, operator prior (`taichi_sph2/regularizers/conditioning.py` gives the
-  reasoning: bound the noise amplification of the Tikhonov filter where, and only where, the
-  stencil is worse conditioned than the lattice);
-* `conditioning_tau0.25`: the same rule with τ = 0.25;
+* `conditioning`: λ_i = s σ0² max(0, 1 − σ_min(M_i)² / (τσ0)²), τ = 0.1, s = τ²/4, operator
+  prior (`taichi_sph2/regularizers/conditioning.py`: bound the noise amplification of the
+  Tikhonov filter where, and only where, the stencil is worse conditioned than the lattice);
+  `conditioning_tau0.25` the same with τ = 0.25;
 * `evidence`, `gcv`: λ per particle and field from the over-determined per-neighbour system;
-* `hybrid` (new): the conditioning ridge where σ_min(M_i) < τσ0, GCV elsewhere
-  (`taichi_sph2/regularizers/hybrid.py`);
-* `kalman`: the appendix's local-level filter, decoupled variant, Q = q Δt Γ⁻¹ with q = 1 and
-  R = prior_var ‖ΔH‖²/n with prior_var = 0.01 (the default since this study; only the ratio
-  q Δt / prior_var matters). It carries the Hessian along each particle's history, which
-  no per-step rule can;
+* `evidence_pooled`: evidence maximisation with (α, β) shared by all particles, one λ per field
+  and evaluation (`taichi_sph2/regularizers/evidence_pooled.py`);
+* `hybrid`: the conditioning ridge where σ_min(M_i) < τσ0, GCV elsewhere;
 * `tsvd` as a further baseline.
 
 ## Kinematic Taylor–Green family (h/dx ∈ {{1.2, 1.5}}, k ∈ {{π, 2π}}, to t = 2 s)
 
-ERR ∇²v_x / oracle:
+The gate's τ was chosen on this family and the shifted dynamic TGV (τ = 0.1, 0.2, 0.3, 0.4, 0.6
+tried; 0.1–0.2 lose up to 2.4× here, 0.4–0.6 lag the full inverse by up to 1.11× in the shifted
+run, 0.3 balances both). ERR ∇²v_x / oracle:
 
 {worst(kin, "err_lap_vx")}
 
@@ -90,11 +131,21 @@ ERR ∇v_x / oracle:
 
 {per_time(kin, "err_lap_vx", "conditioning")}
 
-`hybrid` per case and time (ERR ∇²v_x / oracle):
-
-{per_time(kin, "err_lap_vx", "hybrid")}
-
 ![oracle ratio](figures/fig7_oracle_err_lap_vx.png)
+
+## Held-out kinematic cases (h/dx ∈ {{1.3, 1.35}}, k ∈ {{π, 3π}}; not used for any choice)
+
+ERR ∇²v_x / oracle:
+
+{worst(hold, "err_lap_vx")}
+
+ERR ∇v_x / oracle:
+
+{worst(hold, "err_grad_vx")}
+
+`kalman` per case and time (ERR ∇²v_x / oracle):
+
+{per_time(hold, "err_lap_vx", "kalman")}
 
 ## Static disordered layouts (ε ∈ {{0.1, 0.3, 0.5}}, k ∈ {{2π, 4π}}, two seeds)
 
@@ -106,15 +157,37 @@ ERR ∇v_x / oracle:
 
 {worst(static, "err_grad_vx")}
 
-## Inside the dynamic TGV (with PS-A shifting; without it every variant breaks down)
+## Inside the dynamic TGV: the paper's set-up (no shifting), before the breakdown
 
-ERR ∇²v_x / oracle (the oracle from the fixed-λ grid run on the same shifted scene):
+Every variant breaks down between t = 0.27 and 0.30 s (docs/results.md), so the comparison
+covers t = 0.1 and 0.2 s. ERR ∇²v_x / oracle:
 
 {worst(dyn, "err_lap_vx")}
 
 ERR ∇v_x / oracle:
 
 {worst(dyn, "err_grad_vx")}
+
+## Inside the dynamic TGV with PS-A shifting, to t = 1 s
+
+ERR ∇²v_x / oracle (the oracle from the fixed-λ grid run on the same shifted scene):
+
+{worst(shift, "err_lap_vx")}
+
+ERR ∇v_x / oracle:
+
+{worst(shift, "err_grad_vx")}
+
+`kalman` against time (ERR ∇²v_x / oracle):
+
+{per_time(shift, "err_lap_vx", "kalman")}
+
+## Against the full inverse where it is stable
+
+Worst err / err(full inverse) over the output times at which the full inverse is within
+{FI_STABLE}× of the oracle (n_points of them):
+
+{against_fi({"kinematic": kin, "held-out": hold, "dynamic (paper)": dyn, "dynamic (shifted)": shift})}
 
 ## Verdict
 
@@ -123,4 +196,4 @@ ERR ∇v_x / oracle:
 
 
 if __name__ == "__main__":
-    main(*sys.argv[1:4])
+    main(*sys.argv[1:6])

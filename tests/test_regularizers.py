@@ -311,3 +311,42 @@ def test_kalman_conditioning_gate_limits(disordered):
     for bad in (-1.0, 0.0, np.nan):
         with pytest.raises(ValueError, match="regularizer.tau"):
             make_regularizer("kalman", 2, tau=bad)
+
+
+def test_pooled_evidence_is_per_particle_evidence_for_one_particle_and_shares_lambda(disordered):
+    """``evidence_pooled`` on one particle's statistics is ``evidence`` for that particle (same
+    fixed point); on all particles one lambda per field, exact on quadratics, larger on noise."""
+    from taichi_sph2.operators.service import compute_fields, compute_layout, engine_for, lattice_operator
+    from taichi_sph2.particles.domain import Domain as D
+
+    reg = make_regularizer("evidence_pooled", 2)
+    rng = np.random.default_rng(4)
+    Q = np.array([[1.0, 0.3], [0.3, -2.0]])
+    c = disordered - 0.5
+    quad = 0.5 * np.einsum("ia,ab,ib->i", c, Q, c)
+    phi = np.stack([_field(disordered), quad, quad + 1e-3 * rng.normal(size=len(quad))], 1)
+    engine, cells = engine_for(2, "wendland_c2")
+    dom = D.from_box(2, [1.0, 1.0])
+    nl = cells.build(disordered, engine.kernel.support_radius(H), dom, 64)
+    H0, H0inv = lattice_operator(reg, 2, "wendland_c2", H / DX)
+    V = np.full(len(disordered), DX**2)
+    lay = compute_layout(engine, reg, disordered, V, H, 0.0, dom, nl, H0, H0inv)
+    stats = np.zeros((len(disordered), 3, 3 * 3 + 3 + 2))
+    engine.fields(reg, reg.params(), disordered, V, nl.nbr, nl.count, dom.box_array(), H,
+                  lay["gwt"], lay["G"], lay["R"], np.zeros((len(disordered), 3, 3)), phi,
+                  *[np.zeros(s) for s in ((len(disordered), 3, 2), (len(disordered), 3, 3),
+                                          (len(disordered), 3, 3), (len(disordered), 3, 2))],
+                  *[np.zeros((len(disordered), 3)) for _ in range(4)], lay["lam"], stats)
+    single = _run(disordered, "evidence", values=phi)
+    for i in (5, 100, 333):
+        x1, lam1 = reg.pool(stats[i:i + 1])
+        assert np.allclose(lam1, single.lam_fields[i], rtol=1e-6, atol=1e-14)
+        assert np.allclose(x1[0], single.x[i].T, rtol=1e-6, atol=1e-8 * np.abs(single.x[i]).max())
+    # open box: the quadratic is exact data at every particle (a periodic wrap would make it
+    # discontinuous at the seam, and the pooled noise estimate would see that)
+    pooled = _run(disordered, "evidence_pooled", box=None, values=phi)
+    assert np.all(pooled.lam_fields == pooled.lam_fields[:1])  # one lambda per field
+    assert np.abs(pooled.hessian[:, :, :, 1] - Q).max() < 1e-6
+    assert pooled.lam_fields[0, 2] > 100 * max(pooled.lam_fields[0, 1], 1e-12)
+    # the reported operators are consistent with the pooled x: lap = trace of the Hessian
+    assert np.allclose(pooled.laplacian, np.trace(pooled.hessian, axis1=1, axis2=2), rtol=1e-12)

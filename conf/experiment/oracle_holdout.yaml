@@ -15,4 +15,4 @@ hydra:
     params:
       kernel.h_over_dx: 1.3,1.35
       scene.k: 3.141592653589793,9.42477796076938
-      regularizer: none,fixed_lam1e-6,fixed_lam1e-5,fixed_lam1e-4,fixed_lam1e-3,fixed_lam1e-2,fixed_lam1e-1,adaptive_paper,conditioning,kalman,kalman_ungated
+      regularizer: none,fixed_lam1e-6,fixed_lam1e-5,fixed_lam1e-4,fixed_lam1e-3,fixed_lam1e-2,fixed_lam1e-1,adaptive_paper,conditioning,kalman,kalman_ungated,evidence_pooled

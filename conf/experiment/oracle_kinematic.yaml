@@ -16,4 +16,4 @@ hydra:
     params:
       kernel.h_over_dx: 1.2,1.5
       scene.k: 3.141592653589793,6.283185307179586
-      regularizer: none,fixed_lam1e-6,fixed_lam1e-5,fixed_lam1e-4,fixed_lam1e-3,fixed_lam1e-2,fixed_lam1e-1,adaptive_paper,adaptive_operator_prior,conditioning,conditioning_tau0.25,tsvd,kalman,kalman_ungated,evidence,gcv,hybrid
+      regularizer: none,fixed_lam1e-6,fixed_lam1e-5,fixed_lam1e-4,fixed_lam1e-3,fixed_lam1e-2,fixed_lam1e-1,adaptive_paper,adaptive_operator_prior,conditioning,conditioning_tau0.25,tsvd,kalman,kalman_ungated,evidence,evidence_pooled,gcv,hybrid

@@ -13,4 +13,4 @@ hydra:
       scene.eps: 0.1,0.3,0.5
       scene.k: 6.283185307179586,12.566370614359172
       scene.seed: 0,1
-      regularizer: none,fixed_lam1e-6,fixed_lam1e-5,fixed_lam1e-4,fixed_lam1e-3,fixed_lam1e-2,fixed_lam1e-1,adaptive_paper,adaptive_operator_prior,conditioning,conditioning_tau0.25,tsvd,kalman,evidence,gcv,hybrid
+      regularizer: none,fixed_lam1e-6,fixed_lam1e-5,fixed_lam1e-4,fixed_lam1e-3,fixed_lam1e-2,fixed_lam1e-1,adaptive_paper,adaptive_operator_prior,conditioning,conditioning_tau0.25,tsvd,kalman,evidence,evidence_pooled,gcv,hybrid

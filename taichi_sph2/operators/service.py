@@ -10,7 +10,7 @@ structure (template arguments are keyed by identity); :func:`compute_layout` and
 import numpy as np
 
 from taichi_sph2 import runtime
-from taichi_sph2.operators.monomials import n_unknowns
+from taichi_sph2.operators.monomials import n_unknowns, trace_selector
 
 DEFAULT_CAPACITY = {2: 64, 3: 192}  # formulation.md §1.3 buffer sizes; grown on overflow
 
@@ -93,13 +93,21 @@ def compute_fields(engine, reg, x, V, h, domain, nl, lay, phi, b=None):
     N, dim = x.shape
     K = phi.shape[1]
     flds = allocate_fields(N, K, dim)
-    b = np.zeros((N, K, n_unknowns(dim))) if b is None else np.ascontiguousarray(b)
+    n = n_unknowns(dim)
+    b = np.zeros((N, K, n)) if b is None else np.ascontiguousarray(b)
+    stats = np.zeros((N, K, n * n + n + 2) if reg.pooled else (1, 1, 1))
     engine.fields(
         compiled_regularizer(reg), np.ascontiguousarray(reg.params(), dtype=np.float64),
         x, V, nl.nbr, nl.count, domain.box_array(), h, lay["gwt"], lay["G"], lay["R"], b,
         np.ascontiguousarray(phi), flds["g1"], flds["y"], flds["x"], flds["g2"], flds["lap"],
-        flds["lap_ni"], flds["lap_sum"], flds["lam_fields"], lay["lam"],
+        flds["lap_ni"], flds["lap_sum"], flds["lam_fields"], lay["lam"], stats,
     )
+    if reg.pooled:  # one lambda per field over all particles, then the same per-particle solve
+        xs, lam = reg.pool(stats)
+        flds["x"][:] = xs
+        flds["lam_fields"][:] = lam[None, :]
+        flds["g2"][:] = flds["g1"] - 0.5 * np.einsum("ina,ifn->ifa", lay["G"], xs)
+        flds["lap"][:] = xs @ trace_selector(dim)
     if reg.data_driven and not reg.hybrid:  # lambda chosen per field: report the first field's
         lay["lam"][:] = flds["lam_fields"][:, 0]
     return flds

@@ -204,6 +204,7 @@ class SPH2Engine:
         sum_out: ti.types.ndarray(),
         lamf_out: ti.types.ndarray(),
         lam_in: ti.types.ndarray(),
+        stats_out: ti.types.ndarray(),
     ):
         """Per field: (2.2) g1, (3.2) y, x = R y + b, (4.1) g2, lap = c.x, NI = c.y, SUM.
 
@@ -211,6 +212,9 @@ class SPH2Engine:
         sufficient statistics of the over-determined per-neighbour system (formulation §8.1):
         ``Phi^T Phi = sum_j omega_ij a_ij a_ij^T``, ``Phi^T t = sum_j omega_ij t_ij a_ij``,
         ``t^T t = sum_j omega_ij t_ij^2`` with ``a_ij = s_ij - G_i r_ij``, ``t_ij = 2 e_ij``.
+        Pooled ones (``reg.pooled``) also write them to ``stats_out[i, f]`` as
+        ``(Phi^T Phi row-major, Phi^T t, t^T t, N_i)``: the caller chooses lambda over all
+        particles (``stats_out`` is a (1, 1, 1) placeholder otherwise).
         """
         d = ti.static(self.dim)
         n = ti.static(self.n)
@@ -250,6 +254,13 @@ class SPH2Engine:
                 xs = ti.Vector.zero(ti.f64, n)
                 lamf = 0.0
                 if ti.static(reg.data_driven):
+                    if ti.static(reg.pooled):
+                        for a in ti.static(range(n)):
+                            for b in ti.static(range(n)):
+                                stats_out[i, f, a * n + b] = PtP[a, b]
+                            stats_out[i, f, n * n + a] = Ptt[a]
+                        stats_out[i, f, n * n + n] = tt
+                        stats_out[i, f, n * n + n + 1] = ti.cast(cnt, ti.f64)
                     xs, lamf = reg.solve_data(PtP, Ptt, tt, cnt, p)
                     if ti.static(reg.hybrid):  # ill-conditioned particles: the layout's ridge
                         if lam_in[i] > 0.0:

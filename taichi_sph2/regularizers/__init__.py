@@ -21,6 +21,7 @@ from taichi_sph2.regularizers.adaptive import AdaptiveBayes
 from taichi_sph2.regularizers.conditioning import ConditioningRidge
 from taichi_sph2.regularizers.det_blend import DeterminantBlend
 from taichi_sph2.regularizers.evidence import EvidenceMaximisation
+from taichi_sph2.regularizers.evidence_pooled import PooledEvidence
 from taichi_sph2.regularizers.fixed import FixedRidge
 from taichi_sph2.regularizers.gcv import GeneralisedCrossValidation
 from taichi_sph2.regularizers.hybrid import HybridConditioningGCV
@@ -31,7 +32,7 @@ from taichi_sph2.regularizers.tsvd import TruncatedSVD
 REGULARIZERS: dict[str, type[Regularizer]] = {
     cls.name: cls
     for cls in (NoRegularization, FixedRidge, AdaptiveBayes, KalmanHistory, TruncatedSVD,
-                DeterminantBlend, EvidenceMaximisation, GeneralisedCrossValidation,
+                DeterminantBlend, EvidenceMaximisation, PooledEvidence, GeneralisedCrossValidation,
                 ConditioningRidge, HybridConditioningGCV)
 }
 

@@ -35,6 +35,9 @@ class Regularizer:
     data_driven = False
     #: hybrid data-driven regularizers use their layout solve operator R_i where lam_i > 0
     hybrid = False
+    #: pooled data-driven regularizers choose lambda over all particles (``pool``), after the
+    #: kernel has exported the per-neighbour statistics
+    pooled = False
     #: option keys accepted by the constructor (the Hydra group ``regularizer/`` uses the same)
     option_keys: tuple[str, ...] = ()
 
