@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from helpers import compose_cfg, run_job
+from tolerances import REORDER_REL
 from taichi_sph2.effects import make_effect
 from taichi_sph2.effects.base import ParticleState, Pipeline, StepContext
 from taichi_sph2.linalg.bicgstab import bicgstab
@@ -181,3 +182,61 @@ def test_kinematic_tgv_reproduces_the_formulations_surrogate_numbers(tmp_path):
         assert at(fi, t, "cond_max") == pytest.approx(kappa, rel=0.06)
     assert at(fi, 0.2, "err_lap_vx") == pytest.approx(5.8e-3, rel=0.03)
     assert at(ad, 0.2, "err_lap_vx") == pytest.approx(1.9e-2, rel=0.03)
+
+
+@pytest.mark.parametrize("scene,reg", [("taylor_green_kinematic", "kalman"),
+                                       ("taylor_green", "kalman"), ("taylor_green_shifted", "none")])
+def test_reordering_particles_changes_nothing_but_round_off(tmp_path, scene, reg):
+    """``reorder`` sorts by cell every 2 steps (here first, while the lattice order is not the
+    cell order): the state, the Kalman history and the PPE's warm start follow the
+    particles, so every error metric equals that of the run without it to round-off."""
+    common = [f"scene={scene}", f"regularizer={reg}", "scene.dx=0.1", "scene.t_end=0.02",
+              "output.metrics_every=0.005", "output.output_times=[0.02]"]
+    _, ref = run_job(tmp_path / "ref", common)
+    res, m = run_job(tmp_path / "re", common + ["+scene.effects.reorder={every: 2, cell: 0.5}"])
+    assert res["status"] == "ok"
+    assert [p["name"] for p in res["info"]["pipeline"]][0] == "reorder"
+    assert m["n_reorders"].max() >= 1
+    cols = [c for c in ref.columns if c.startswith(("err_", "div_", "ke"))]
+    assert cols
+    for c in cols:
+        assert np.allclose(m[c], ref[c], rtol=REORDER_REL, atol=1e-13), c
+    snaps = sorted((tmp_path / "re" / "snapshots").glob("*.npz"))
+    if snaps:  # identity kept: ids are a permutation, positions follow them
+        z, zr = np.load(snaps[-1]), np.load(sorted((tmp_path / "ref" / "snapshots").glob("*.npz"))[-1])
+        assert sorted(z["ids"]) == list(range(len(z["ids"])))
+        assert np.allclose(z["x"][np.argsort(z["ids"])], zr["x"][np.argsort(zr["ids"])], atol=1e-12)
+
+
+@pytest.mark.parametrize("scene,reg", [("taylor_green_kinematic", "kalman_ungated"),
+                                       ("taylor_green", "kalman_ungated")])
+def test_a_mid_run_permutation_is_followed_by_every_particle_array(scene, reg):
+    """A random permutation of the particles in the middle of a run (through the pipeline's
+    ``permute``, what ``reorder`` calls) leaves every particle's trajectory and operators
+    unchanged: the state, the Kalman covariance and means, and the PPE's warm start follow.
+    (The ungated filter: the gated one is the full inverse on these early, well-conditioned
+    stencils, where a lost history would go unnoticed; a lost warm start shows in the PPE
+    iteration count.)"""
+    from taichi_sph2.config.build import build_spec
+    from taichi_sph2.scenes.runner import build
+
+    spec, _ = build_spec(compose_cfg([f"scene={scene}", f"regularizer={reg}", "scene.dx=0.1"]))
+
+    def advance(permute_at=None):
+        sc, state, pipeline, ctx = build(spec)
+        ctx.dt = spec.time.dt
+        iters = []
+        for step in range(8):
+            ctx.t, ctx.step, ctx.is_sample_step = step * ctx.dt, step, True
+            ctx.records = {}
+            if step == permute_at:
+                ctx.permute(np.random.default_rng(3).permutation(len(state["x"])))
+            pipeline.run(state, ctx)
+            iters.append(ctx.records.get("ppe_iterations", 0))
+        order = np.argsort(state["ids"])
+        return {k: state[k][order] for k in ("x", "grad_u", "lap_u") if k in state}, iters
+
+    (ref, it_ref), (got, it_got) = advance(), advance(permute_at=4)
+    for k in ref:
+        assert np.allclose(got[k], ref[k], rtol=REORDER_REL, atol=1e-10 * np.abs(ref[k]).max()), k
+    assert all(abs(a - b) <= 1 for a, b in zip(it_got, it_ref)), (it_got, it_ref)

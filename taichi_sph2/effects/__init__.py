@@ -31,6 +31,7 @@ def _load():
         position_update,
         pressure_correction,
         pressure_projection,
+        reorder,
         shifting,
         viscosity,
     )

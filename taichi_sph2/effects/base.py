@@ -30,6 +30,12 @@ class ParticleState:
     def allocated(self) -> list[str]:
         return sorted(self._f)
 
+    def permute(self, perm: np.ndarray) -> None:
+        """Reorder every per-particle array (first axis N) by ``perm``."""
+        for name, arr in self._f.items():
+            if arr.ndim and arr.shape[0] == self.n:
+                self._f[name] = np.ascontiguousarray(arr[perm])
+
 
 @dataclass
 class StepContext:
@@ -45,6 +51,11 @@ class StepContext:
     records: dict = field(default_factory=dict)
     params: dict = field(default_factory=dict)
     is_sample_step: bool = True
+    #: ``permute(perm)`` reorders every per-particle array of the run (set by the pipeline)
+    permute: object = None
+    #: the permutation applied during the current step (the run loop reorders its copies)
+    step_perm: object = None
+    support_radius: float = 0.0
 
 
 class Effect:
@@ -65,6 +76,9 @@ class Effect:
     def apply(self, state: ParticleState, ctx: StepContext) -> None:  # pragma: no cover
         raise NotImplementedError
 
+    def permute(self, perm: np.ndarray) -> None:
+        """Reorder the effect's own per-particle memory, if it keeps any (default: none)."""
+
 
 class Pipeline:
     """Ordered effects with a build-time read/write check and per-effect timing.
@@ -74,7 +88,10 @@ class Pipeline:
     viscous predictor) is therefore part of the initial state."""
 
     def __init__(self, effects: list[Effect], provided: tuple[str, ...]):
-        self.effects = effects
+        # a reorder runs before everything else of a step, wherever the config lists it (a
+        # Hydra override ``+scene.effects.reorder=...`` appends it at the end)
+        self.effects = ([e for e in effects if e.name == "reorder"]
+                        + [e for e in effects if e.name != "reorder"])
         self.wall = {e.name: 0.0 for e in effects}
         self.check(provided)
 
@@ -101,6 +118,16 @@ class Pipeline:
     def setup(self, state, ctx) -> None:
         for e in self.effects:
             e.setup(state, ctx)
+        ctx.permute = lambda perm: self.permute(state, ctx, perm)
+
+    def permute(self, state, ctx, perm) -> None:
+        """Apply one particle permutation to the state, the effects and the operator service."""
+        state.permute(perm)
+        ctx.step_perm = perm if ctx.step_perm is None else ctx.step_perm[perm]
+        for e in self.effects:
+            e.permute(perm)
+        if ctx.ops is not None:
+            ctx.ops.permute(perm)
 
     def run(self, state, ctx) -> None:
         for e in self.effects:

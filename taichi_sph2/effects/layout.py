@@ -21,6 +21,6 @@ class Layout(Effect):
 
     def apply(self, state, ctx):
         """Rebuild the layout; kappa diagnostics only on metrics steps unless ``always``."""
-        if ctx.ops.stateful or ctx.is_sample_step or self.every_step:
+        if ctx.ops.stateful or ctx.is_sample_step or self.every_step or ctx.ops.layout is None:
             diag = self.diagnostics == "always" or ctx.is_sample_step
             ctx.ops.update(state["x"], state["V"], diagnostics=diag)

@@ -50,6 +50,10 @@ class PressureProjection(Effect):
         self.warm_start = warm_start
         self._p_prev = None  # p^{n-1}, for the linear extrapolation of the initial guess
 
+    def permute(self, perm):
+        if self._p_prev is not None:
+            self._p_prev = self._p_prev[perm]
+
     def apply(self, state, ctx):
         ops = ctx.ops
         us = state["u_star"]

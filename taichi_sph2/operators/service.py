@@ -157,6 +157,15 @@ class Operators:
         """Names of the regularizer state arrays this run holds (empty without kalman)."""
         return (["kalman.P"] + [f"kalman.mean[{g}]" for g in self._means]) if self.stateful else []
 
+    def permute(self, perm) -> None:
+        """The particles were reordered (``reorder`` effect): carry the history along and drop
+        the layout, which the next ``update`` rebuilds in the new order."""
+        if self._P is not None:
+            self._P = np.ascontiguousarray(self._P[perm])
+        self._means = {g: np.ascontiguousarray(m[perm]) for g, m in self._means.items()}
+        self.layout = None
+        self._ppe = None
+
     def update(self, x, V, diagnostics: bool = True):
         self.x = np.ascontiguousarray(x, dtype=np.float64)
         self.V = np.ascontiguousarray(V, dtype=np.float64)

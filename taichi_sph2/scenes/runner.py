@@ -66,6 +66,8 @@ def build(spec: RunSpec):
         ctx.ops = Operators(2, spec.kernel, spec.regularizer, reg_options,
                             spec.h_over_dx * sc.dx, sc.dx, sc.domain, spec.capacity,
                             lam_A=spec.lam_A, on_overflow=spec.on_overflow)
+    ctx.support_radius = (ctx.ops.engine.kernel.support_radius(ctx.ops.h) if ctx.ops is not None
+                          else 2.0 * spec.h_over_dx * sc.dx)
     pipeline.setup(state, ctx)
     for name, init in sc.initial.items():
         if name in state:
@@ -108,6 +110,7 @@ def _loop(spec, sc, state, pipeline, ctx, n_steps, dt, every, out_steps, on_row,
         x_n = state["x"].copy() if ctx.is_sample_step else None  # metrics need x^n, u^n
         u_n = state["u"].copy() if ctx.is_sample_step and "u" in state else None
         ctx.records = {}
+        ctx.step_perm = None
         try:
             pipeline.run(state, ctx)
         except FloatingPointError as exc:
@@ -116,6 +119,9 @@ def _loop(spec, sc, state, pipeline, ctx, n_steps, dt, every, out_steps, on_row,
             return "diverged", {"t_fail": t, "reason": "non-finite velocity"}
         if not np.all(np.isfinite(state["x"])):
             return "diverged", {"t_fail": t, "reason": "non-finite positions"}
+        if ctx.step_perm is not None and x_n is not None:  # a reorder effect ran: follow it
+            x_n = x_n[ctx.step_perm]
+            u_n = None if u_n is None else u_n[ctx.step_perm]
         if step == 0:
             first_step_s = time.perf_counter() - t_wall0
         if ctx.is_sample_step:
@@ -155,7 +161,8 @@ def _row(spec, sc, state, ctx, pipeline, t, step, x_n, u_n, is_output):
             arrays[k] = ctx.ops.layout[k].copy()
     if "div_u_star" in state:
         row["div_u_star_max"] = float(np.max(np.abs(state["div_u_star"])))
-    for k in ("ppe_iterations", "ppe_residual", "ppe_converged", "ppe_negative_coefficients"):
+    for k in ("ppe_iterations", "ppe_residual", "ppe_converged", "ppe_negative_coefficients",
+              "n_reorders"):
         if k in ctx.records:
             row[k] = ctx.records[k]
     for name, w in pipeline.wall.items():
