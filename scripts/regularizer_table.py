@@ -26,7 +26,8 @@ VARIANTS = [
     ("adaptive", {"rule": "paper", "prior": "operator"}),
     ("adaptive", {"rule": "paper", "gamma": "frobenius"}),
     ("adaptive", {"rule": "paper", "h0": "continuum"}),
-    ("kalman", {}), ("tsvd", {}), ("det_blend", {}), ("evidence", {}), ("gcv", {}),
+    ("kalman", {}), ("tsvd", {}), ("det_blend", {}), ("evidence", {}), ("evidence_pooled", {}),
+    ("gcv", {}),
     ("conditioning", {}), ("hybrid", {}),
 ]
 
