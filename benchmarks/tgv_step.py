@@ -1,6 +1,7 @@
 """Taylor-Green step cost by effect (kinematic and dynamic scenes).
 
-    python benchmarks/tgv_step.py [--dx 0.05 0.02 0.01] [--steps 20]
+    python benchmarks/tgv_step.py [--dx 0.05 0.02 0.01] [--steps 20] [--scenes ...]
+        [--regularizer none] [--sample-every 10] [--variants "" "+scene.effects.reorder={every: 10}"]
 
 Runs each scene for --steps steps (after one warm-up step, so compilation is excluded) and
 prints microseconds per particle-step for every effect, the PPE iterations per step, and the
@@ -22,10 +23,11 @@ from taichi_sph2.scenes import runner
 CONF = str(__import__("pathlib").Path(__file__).resolve().parents[1] / "conf")
 
 
-def measure(scene, dx, steps, reg, sample_every=10):
+def measure(scene, dx, steps, reg, sample_every=10, extra=()):
     with initialize_config_dir(version_base="1.3", config_dir=CONF):
         cfg = compose("config", overrides=[f"scene={scene}", f"scene.dx={dx}",
-                                           f"regularizer={reg}", "output.metrics_every=1e-3"])
+                                           f"regularizer={reg}", "output.metrics_every=1e-3",
+                                           *extra])
     spec, rt = build_spec(cfg)
     sc, state, pipe, ctx = runner.build(spec)
     ctx.dt = spec.time.dt
@@ -52,21 +54,27 @@ def main():
     ap.add_argument("--regularizer", default="none")
     ap.add_argument("--sample-every", type=int, nargs="+", default=[10],
                     help="metrics (and kappa diagnostics) every k steps; several values compare")
+    ap.add_argument("--scenes", nargs="+", default=["taylor_green_kinematic", "taylor_green"])
+    ap.add_argument("--variants", nargs="+", default=[""],
+                    help="extra Hydra overrides per variant (';'-separated; '' = none)")
     args = ap.parse_args()
     register()
     runtime.init()
     print(f"# {platform.node()} {platform.machine()}, {time.strftime('%Y-%m-%d %H:%M')}, "
           f"regularizer={args.regularizer}, {args.steps} steps after one warm-up step")
-    print("| scene | N | sample every | effect | us / particle-step |")
-    print("|---|---|---|---|---|")
-    for scene in ("taylor_green_kinematic", "taylor_green"):
+    print("| scene | variant | N | sample every | effect | us / particle-step |")
+    print("|---|---|---|---|---|---|")
+    for scene in args.scenes:
         for dx in args.dx:
             for k_s in args.sample_every:
-                N, per, total, it = measure(scene, dx, args.steps, args.regularizer, k_s)
-                for k, v in per.items():
-                    print(f"| {scene} | {N} | {k_s} | {k} | {v:.2f} |")
-                extra = f" (PPE {it:.0f} iterations/step)" if it else ""
-                print(f"| {scene} | {N} | {k_s} | **total**{extra} | **{total:.2f}** |")
+                for var in args.variants:
+                    N, per, total, it = measure(scene, dx, args.steps, args.regularizer, k_s,
+                                                var.split(";") if var else ())
+                    v_ = var or "-"
+                    for k, v in per.items():
+                        print(f"| {scene} | {v_} | {N} | {k_s} | {k} | {v:.2f} |")
+                    extra = f" (PPE {it:.0f} iterations/step)" if it else ""
+                    print(f"| {scene} | {v_} | {N} | {k_s} | **total**{extra} | **{total:.2f}** |")
 
 
 if __name__ == "__main__":
