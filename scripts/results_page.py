@@ -2,7 +2,7 @@
 
     python -m taichi_sph2 experiment=paper_tgv_kinematic hydra.sweep.dir=runs/kin
     python -m taichi_sph2 experiment=paper_tgv hydra.sweep.dir=runs/dyn
-    python -m taichi_sph2 -m scene=taylor_green_shifted regularizer=none,adaptive,fixed_lam1e-4,kalman hydra.sweep.dir=runs/shift
+    python -m taichi_sph2 -m scene=taylor_green_shifted regularizer=none,adaptive_paper,fixed_lam1e-4,kalman,kalman_ungated,conditioning study=tgv_shifted hydra.sweep.dir=runs/shift
     for d in kin dyn shift; do python -m analysis report runs/$d -o runs/$d/report; done
     python scripts/results_page.py runs/kin/report runs/dyn/report runs/shift/report > docs/results.md
 """
@@ -78,17 +78,19 @@ of the stability suite:
 The full inverse breaks down between t = 0.2 and 0.29 s (max κ(M) 17 → 2.3e3 → 1.1e5), as the
 seed paper shows. Every memoryless regularizer removes most of the burst in ⟨∇u⟩(2) while
 the Laplacian error still grows (formulation §4: ⟨∇⟩(2) is damped against Hessian errors by
-G_i, the Laplacian is not). The Kalman history (decoupled, `prior_var = 0.01`, the default
-since the oracle study of docs/automatic_regularizer.md) is the exception: it carries each
-particle's Hessian through the breakdown: its Laplacian error is 2–6x below the best fixed λ
-at t = 0.29–0.5. Before the breakdown the zero-prior regularizers (adaptive, large fixed λ)
-are worse than the full inverse: they shrink the Hessian towards zero.
+G_i, the Laplacian is not). The Kalman history (`kalman`, the default rule of `adaptive`
+since the oracle study of docs/automatic_regularizer.md: decoupled, `prior_var = 0.01`,
+conditioning gate `tau = 0.3`) is the exception: it carries each particle's last
+well-conditioned Hessian through the breakdown: its Laplacian error is 2–6x below the best
+fixed λ at t = 0.29–0.5. Before the breakdown the zero-prior regularizers (the paper's
+`adaptive_paper`, large fixed λ) are worse than the full inverse: they shrink the Hessian
+towards zero.
 
 ![errors](figures/fig3_errors_taylor_green_kinematic.png)
 
 ![lambda](figures/fig1_lambda_taylor_green_kinematic.png)
 
-The adaptive λ concentrates where the layout is stretched, but also at the vortex centres,
+The paper's adaptive λ concentrates where the layout is stretched, but also at the vortex centres,
 where the layout is only rotated: ‖ΔH‖ is not rotation invariant (formulation §6.5.2).
 
 ![cost](figures/fig5_accuracy_cost_taylor_green_kinematic.png)

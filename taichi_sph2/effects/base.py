@@ -31,10 +31,11 @@ class ParticleState:
         return sorted(self._f)
 
     def permute(self, perm: np.ndarray) -> None:
-        """Reorder every per-particle array (first axis N) by ``perm``."""
-        for name, arr in self._f.items():
+        """Reorder every per-particle array (first axis N) by ``perm``, in place (references
+        an effect holds stay valid)."""
+        for arr in self._f.values():
             if arr.ndim and arr.shape[0] == self.n:
-                self._f[name] = np.ascontiguousarray(arr[perm])
+                arr[...] = arr[perm]
 
 
 @dataclass
