@@ -65,7 +65,8 @@ def against_fi(reps: dict[str, Path], labels=("kalman", "kalman_ungated", "condi
             stable = fi[fi["ratio"] <= FI_STABLE]
             for lab in labels:
                 c = t[t["label"] == lab].set_index(["case", "t"])
-                both = c.join(stable[["error"]], rsuffix="_fi", how="inner")
+                both = c.merge(stable[["error"]], left_index=True, right_index=True,
+                               suffixes=("", "_fi"))
                 if both.empty:
                     continue
                 q = both["error"] / both["error_fi"]
