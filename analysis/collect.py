@@ -18,6 +18,12 @@ LABEL_KEYS = {
 }
 
 
+#: runs written before an option existed, by the key their config lacks (not even null):
+#: ``adaptive`` without ``rule`` was the paper's lambda, ``kalman`` without ``tau`` the
+#: ungated filter (issue #9); they are labelled by their present names.
+LEGACY = {"adaptive": ("rule", "adaptive_paper"), "kalman": ("tau", "kalman_ungated")}
+
+
 def find_runs(paths) -> list[Path]:
     """Directories holding a ``result.json``, ``metrics.csv`` or ``.hydra/`` (incomplete runs)."""
     found = set()
@@ -40,22 +46,21 @@ def _get(cfg, path):
     return cfg
 
 
-def label_of(regularizer, lam, overrides=(), legacy_adaptive=False) -> str:
+def label_of(regularizer, lam, overrides=(), legacy=None) -> str:
     """``fixed(lam=1e-04)`` for the fixed ridge; otherwise the regularizer group option chosen
     on the command line (``conditioning_tau0.25``) or the name, plus any ``regularizer.key=v``
     overrides, e.g. ``adaptive_paper(kappa_lambda=3)``.
 
-    ``legacy_adaptive``: the run's config has ``regularizer.name=adaptive`` and no ``rule`` --
-    it predates the rule option (issue #9), when ``adaptive`` was the paper's lambda -- so the
-    group option ``adaptive`` is reported under its present name, ``adaptive_paper``."""
+    ``legacy``: the present name of a run written before an option existed (see
+    :data:`LEGACY`), which replaces the group option it was run with."""
     if regularizer == "fixed" and lam is not None and not pd.isna(lam):
         return f"fixed(lam={lam:.0e})"
-    choice = "adaptive_paper" if legacy_adaptive else str(regularizer)
+    choice = legacy or str(regularizer)
     extra = []
     for ov in overrides or ():
         key, _, val = ov.lstrip("+~").partition("=")
         if key == "regularizer" and val:
-            choice = "adaptive_paper" if (legacy_adaptive and val == "adaptive") else val
+            choice = legacy if (legacy and val == regularizer) else val
         elif key.startswith("regularizer."):
             extra.append(f"{key.split('.', 1)[1]}={val}")
     return choice + (f"({', '.join(extra)})" if extra else "")
@@ -87,11 +92,13 @@ def load_run(run: Path) -> tuple[dict, pd.DataFrame | None]:
     row["wall_loop_s"] = info.get("wall_loop_s")
     for name, w in (info.get("wall_per_effect_s") or {}).items():
         row[f"wall_{name}_s"] = w
-    # no ``rule`` key at all (not even null): written before adaptive had rules
-    legacy = row["regularizer"] == "adaptive" and "rule" not in (cfg.get("regularizer") or {})
-    if legacy:
-        row["rule"] = "paper"
-    row["label"] = label_of(row["regularizer"], row["lam"], overrides, legacy_adaptive=legacy)
+    legacy = None
+    reg_cfg = cfg.get("regularizer") or {}
+    if row["regularizer"] in LEGACY and LEGACY[row["regularizer"]][0] not in reg_cfg:
+        legacy = LEGACY[row["regularizer"]][1]
+        if row["regularizer"] == "adaptive":
+            row["rule"] = "paper"
+    row["label"] = label_of(row["regularizer"], row["lam"], overrides, legacy=legacy)
     metrics = None
     if (run / "metrics.csv").exists():
         try:

@@ -11,7 +11,8 @@ BASE_COLOURS = {
     "tsvd": "#8c564b",
     "det_blend": "#e377c2", "evidence": "#17becf", "gcv": "#bcbd22",
     "conditioning": "#2ca02c", "conditioning_tau0.25": "#98df8a",
-    "adaptive_operator_prior": "#ff9896",
+    "adaptive_operator_prior": "#ff9896", "kalman_ungated": "#c5b0d5",
+    "evidence_pooled": "#ff7f0e",
 }
 FIXED_CMAP = plt.get_cmap("Blues")
 

@@ -124,7 +124,8 @@ def test_oracle_ratios_on_a_constructed_table():
 def test_runs_from_before_the_adaptive_rule_are_labelled_as_the_paper_rule(tmp_path):
     """A run directory written before ``adaptive`` had a ``rule`` (its config has no such key)
     ran the paper's lambda: it is reported as ``adaptive_paper``; a present run with the default
-    rule stays ``adaptive`` and one with ``rule=paper`` from the command line says so."""
+    rule stays ``adaptive`` and one with ``rule=paper`` from the command line says so. A
+    ``kalman`` run from before the gate (no ``tau``) is ``kalman_ungated``."""
     cases = {
         "old": ({"name": "adaptive", "kappa_lambda": 1.0}, ["regularizer=adaptive"]),
         "old_opt": ({"name": "adaptive", "kappa_lambda": 3.0},
@@ -133,6 +134,8 @@ def test_runs_from_before_the_adaptive_rule_are_labelled_as_the_paper_rule(tmp_p
         "new_paper": ({"name": "adaptive", "rule": "paper"},
                       ["regularizer=adaptive", "regularizer.rule=paper"]),
         "fi": ({"name": "none", "rule": None}, ["regularizer=none"]),
+        "old_kalman": ({"name": "kalman", "prior_var": 0.01}, ["regularizer=kalman"]),
+        "new_kalman": ({"name": "kalman", "tau": 0.3}, ["regularizer=kalman"]),
     }
     for name, (reg, overrides) in cases.items():
         d = tmp_path / name
@@ -146,3 +149,4 @@ def test_runs_from_before_the_adaptive_rule_are_labelled_as_the_paper_rule(tmp_p
     assert got["new"] == ("adaptive", "kalman")
     assert got["new_paper"] == ("adaptive(rule=paper)", "paper")
     assert got["fi"][0] == "none"
+    assert got["old_kalman"][0] == "kalman_ungated" and got["new_kalman"][0] == "kalman"
