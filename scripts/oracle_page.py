@@ -44,7 +44,9 @@ def worst(rep: Path, err: str):
     w = pd.read_csv(rep / f"oracle_worst_{err}.csv", index_col=0)
     w = w[w["label"].isin(CANDIDATES)].copy()
     w["where"] = w["case"].map(short) + ", t = " + w["t"].map(lambda t: f"{t:g}")
-    return w[["label", "median_ratio", "worst_ratio", "where"]].to_markdown(index=False, floatfmt=".2f")
+    for c in ("median_ratio", "worst_ratio"):  # 2 decimals; an exploded run in powers of ten
+        w[c] = w[c].map(lambda v: f"{v:.2f}" if v < 1e3 else f"{v:.1e}")
+    return w[["label", "median_ratio", "worst_ratio", "where"]].to_markdown(index=False)
 
 
 def per_time(rep: Path, err: str, label: str):
@@ -81,7 +83,8 @@ def main(kin, hold, static, dyn, shift):
     verdict = (Path(__file__).parent / "oracle_verdict.md").read_text().strip()
     print(f"""# An automatic regularizer: the oracle study (issue #9)
 
-Produced by the commands in `scripts/oracle_page.py` with the code of this commit. The
+Produced by the commands in `scripts/oracle_page.py`; the runs were made with commits 026e3cb
+(`evidence_pooled`: 68cc0ec) of this repository, whose numerics later commits do not change. The
 *oracle* is, per case and output time, the best fixed λ of the log grid 1e-6 … 1e-1 chosen
 afterwards; every entry is a regularizer's relative L2 error divided by the oracle's
 (< 1 beats it). Goal: ERR ∇²v_x within 1.2× and ERR ∇v_x within 1.1× at every time, every case,
@@ -161,7 +164,9 @@ ERR ∇v_x / oracle:
 ## Inside the dynamic TGV: the paper's set-up (no shifting), before the breakdown
 
 Every variant breaks down between t = 0.27 and 0.30 s (docs/results.md), so the comparison
-covers t = 0.1 and 0.2 s. ERR ∇²v_x / oracle:
+covers t = 0.1 and 0.2 s; at t = 0.29 s only the runs that had not stopped yet count (the
+oracle there is the best fixed λ still running), and those that did were blowing up.
+ERR ∇²v_x / oracle:
 
 {worst(dyn, "err_lap_vx")}
 
