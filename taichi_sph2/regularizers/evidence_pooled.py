@@ -46,15 +46,25 @@ class PooledEvidence(EvidenceMaximisation):
             l, zf, t2, nf = ell[:, f], z[:, f], tt[:, f], cnt[:, f]
             alpha = 1e-3 * l.sum() / (n * N) + TINY
             beta = 1.0
-            for _ in range(self.n_iter):
-                den = alpha + beta * l
-                m = beta * zf / den
-                gamma = np.sum(beta * l / den)
-                res2 = np.sum(t2 - 2.0 * np.sum(m * zf, -1) + np.sum(l * m * m, -1))
-                alpha = gamma / max(np.sum(m * m), TINY)
-                beta = max(nf.sum() - gamma, 1e-3) / max(res2, TINY)
-            lam[f] = min(max(alpha / beta, self.lam_min), self.lam_max)
+            # near-exact data drive beta (and m) to overflow on the way to lam -> 0, as in the
+            # per-particle kernel; the ratio is checked below
+            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+                alpha, beta = self._fixed_point(l, zf, t2, nf, alpha, beta)
+            ratio = alpha / beta if beta > 0 else np.inf
+            # no information at all (every stencil empty): the smallest lambda allowed
+            lam[f] = min(max(ratio, self.lam_min), self.lam_max) if np.isfinite(ratio) else self.lam_min
         den = ell + lam[None, :, None]
         mz = np.divide(z, den, out=np.zeros_like(z), where=den > 0.0)
         x = np.einsum("ifab,ifb->ifa", Vm, mz)
         return x, lam
+
+    def _fixed_point(self, l, zf, t2, nf, alpha, beta):
+        """MacKay's updates summed over particles (the module docstring); returns (alpha, beta)."""
+        for _ in range(self.n_iter):
+            den = alpha + beta * l  # alpha >= TINY: no particle divides by zero
+            m = beta * zf / den
+            gamma = np.sum(beta * l / den)
+            res2 = np.sum(t2 - 2.0 * np.sum(m * zf, -1) + np.sum(l * m * m, -1))
+            alpha = float(np.fmax(gamma / max(np.sum(m * m), TINY), TINY))
+            beta = max(nf.sum() - gamma, 1e-3) / max(res2, TINY)
+        return alpha, beta
