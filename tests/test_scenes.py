@@ -151,8 +151,13 @@ def test_bad_config_is_rejected_before_any_work(tmp_path):
     for override, match in [("regularizer.lam=-1", "lam"), ("scene.dx=-0.1", "scene.dx"),
                             ("kernel.name=gauss", "kernel.name"),
                             ("runtime.arch=tpu", "runtime.arch"),
-                            ("time.mode=adaptive", "time.mode")]:
+                            ("time.mode=adaptive", "time.mode"),
+                            ("+scene.effects.reorder={every: 0}", "effects.reorder.every"),
+                            ("regularizer.rule=oracle", "regularizer.rule"),
+                            ("regularizer.tau=-1", "regularizer.tau")]:
         ov = [override] + (["regularizer=fixed"] if "lam" in override else [])
+        ov += ["regularizer=adaptive"] if "rule" in override else []
+        ov += ["regularizer=kalman"] if "tau" in override else []
         with pytest.raises(ValueError, match=match):
             build_spec(compose_cfg(ov))
     assert not any(tmp_path.iterdir())
