@@ -30,7 +30,6 @@ def measure(scene, dx, steps, reg, sample_every=10, extra=()):
                                            *extra])
     spec, rt = build_spec(cfg)
     sc, state, pipe, ctx = runner.build(spec)
-    ctx.dt = spec.time.dt
     iters = []
     for step in range(steps + 1):
         if step == 1:

@@ -172,7 +172,7 @@ def test_lambda_sweep_compiles_once(disordered):
      ("adaptive", {"rule": "paper", "gamma": "x"}, "gamma"),
      ("adaptive", {"rule": "oracle"}, r"regularizer.rule='oracle' is not one of \['conditioning', 'kalman', 'paper'\]"),
      ("adaptive", {"kappa_lambda": 3.0}, r"adaptive \(rule='kalman'\).*kappa_lambda"),
-     ("fixed", {"rule": "paper"}, "only regularizer=adaptive takes a rule")],
+     ("fixed", {"rule": "paper"}, r"'fixed' got unknown option\(s\) \['rule'\]")],
 )
 def test_bad_options_name_the_key(name, opts, match):
     with pytest.raises(ValueError, match=match):

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from helpers import compose_cfg, run_job
-from tolerances import REORDER_REL
+from tolerances import REORDER_REL, REORDER_ROUNDOFF_REL
 from taichi_sph2.effects import make_effect
 from taichi_sph2.effects.base import ParticleState, Pipeline, StepContext
 from taichi_sph2.linalg.bicgstab import bicgstab
@@ -204,8 +204,9 @@ def test_reordering_particles_changes_nothing_but_round_off(tmp_path, scene, reg
     assert m["n_reorders"].max() >= 1
     cols = [c for c in ref.columns if c.startswith(("err_", "div_", "ke"))]
     assert cols
+    rtol = REORDER_ROUNDOFF_REL if scene.endswith("kinematic") else REORDER_REL
     for c in cols:
-        assert np.allclose(m[c], ref[c], rtol=REORDER_REL, atol=1e-13), c
+        assert np.allclose(m[c], ref[c], rtol=rtol, atol=1e-13), c
     snaps = sorted((tmp_path / "re" / "snapshots").glob("*.npz"))
     if snaps:  # identity kept: ids are a permutation, positions follow them
         z, zr = np.load(snaps[-1]), np.load(sorted((tmp_path / "ref" / "snapshots").glob("*.npz"))[-1])
@@ -229,7 +230,6 @@ def test_a_mid_run_permutation_is_followed_by_every_particle_array(scene, reg):
 
     def advance(permute_at=None):
         sc, state, pipeline, ctx = build(spec)
-        ctx.dt = spec.time.dt
         iters = []
         for step in range(8):
             ctx.t, ctx.step, ctx.is_sample_step = step * ctx.dt, step, True
@@ -242,6 +242,7 @@ def test_a_mid_run_permutation_is_followed_by_every_particle_array(scene, reg):
         return {k: state[k][order] for k in ("x", "grad_u", "lap_u") if k in state}, iters
 
     (ref, it_ref), (got, it_got) = advance(), advance(permute_at=4)
+    rtol = REORDER_ROUNDOFF_REL if scene.endswith("kinematic") else REORDER_REL
     for k in ref:
-        assert np.allclose(got[k], ref[k], rtol=REORDER_REL, atol=1e-10 * np.abs(ref[k]).max()), k
+        assert np.allclose(got[k], ref[k], rtol=rtol, atol=REORDER_ROUNDOFF_REL * np.abs(ref[k]).max()), k
     assert all(abs(a - b) <= 1 for a, b in zip(it_got, it_ref)), (it_got, it_ref)

@@ -23,7 +23,9 @@ LINALG_REL = 1e-11
 #: Lattice moment matrix H0 entries as tabulated to 4 digits in formulation.md §1.4.
 TABLE_ABS = 6e-5
 
-#: Same run with the particles reordered: the operators agree to round-off (the pair sums
-#: change order, ~1e-13 relative), but the pressure solve stops at its relative residual
-#: rtol = 1e-8 along a different Krylov path, so pressure-dependent metrics agree to ~1e-7.
+#: Same run with the particles reordered. Without a pressure solve the operators agree to
+#: round-off (the pair sums change order, ~1e-13 relative; 1e-10 leaves margin for a few
+#: steps of accumulation). The pressure solve stops at its relative residual rtol = 1e-8 along
+#: a different Krylov path, so pressure-dependent metrics agree to ~1e-7 only.
+REORDER_ROUNDOFF_REL = 1e-10
 REORDER_REL = 1e-6

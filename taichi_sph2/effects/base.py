@@ -45,6 +45,7 @@ class StepContext:
 
     t: float = 0.0
     dt: float = 1e-3
+    n_steps: int = 0
     step: int = 0
     ops: object = None
     exact: object = None
@@ -56,7 +57,6 @@ class StepContext:
     permute: object = None
     #: the permutation applied during the current step (the run loop reorders its copies)
     step_perm: object = None
-    support_radius: float = 0.0
 
 
 class Effect:

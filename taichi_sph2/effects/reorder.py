@@ -30,6 +30,7 @@ class Reorder(Effect):
     name = "reorder"
     reads = ("x",)
     writes = ()
+    needs_operators = True  # nothing to gain without pair loops; the cell is the support radius
 
     def __init__(self, every: int = 50, cell: float = 1.0):
         if int(every) < 1:
@@ -42,7 +43,8 @@ class Reorder(Effect):
     def apply(self, state, ctx):
         if ctx.step % self.every == 0 and ctx.permute is not None:
             x = state["x"]
-            perm = cell_permutation(x, x.min(axis=0), self.cell * ctx.support_radius)
+            radius = ctx.ops.engine.kernel.support_radius(ctx.ops.h)
+            perm = cell_permutation(x, x.min(axis=0), self.cell * radius)
             if not np.array_equal(perm, np.arange(len(perm))):
                 ctx.permute(perm)
                 self.n_sorts += 1

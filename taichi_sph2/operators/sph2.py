@@ -213,8 +213,9 @@ class SPH2Engine:
         ``Phi^T Phi = sum_j omega_ij a_ij a_ij^T``, ``Phi^T t = sum_j omega_ij t_ij a_ij``,
         ``t^T t = sum_j omega_ij t_ij^2`` with ``a_ij = s_ij - G_i r_ij``, ``t_ij = 2 e_ij``.
         Pooled ones (``reg.pooled``) also write them to ``stats_out[i, f]`` as
-        ``(Phi^T Phi row-major, Phi^T t, t^T t, N_i)``: the caller chooses lambda over all
-        particles (``stats_out`` is a (1, 1, 1) placeholder otherwise).
+        ``(Phi^T Phi row-major, Phi^T t, t^T t, N_i)`` and solve nothing here: the caller
+        chooses lambda over all particles and fills x, g2 and lap (``stats_out`` is a (1, 1, 1)
+        placeholder otherwise).
         """
         d = ti.static(self.dim)
         n = ti.static(self.n)
@@ -253,14 +254,14 @@ class SPH2Engine:
                         tt += omega * 4.0 * e * e
                 xs = ti.Vector.zero(ti.f64, n)
                 lamf = 0.0
-                if ti.static(reg.data_driven):
-                    if ti.static(reg.pooled):
-                        for a in ti.static(range(n)):
-                            for b in ti.static(range(n)):
-                                stats_out[i, f, a * n + b] = PtP[a, b]
-                            stats_out[i, f, n * n + a] = Ptt[a]
-                        stats_out[i, f, n * n + n] = tt
-                        stats_out[i, f, n * n + n + 1] = ti.cast(cnt, ti.f64)
+                if ti.static(reg.pooled):  # x and lambda come from the caller's pooled solve
+                    for a in ti.static(range(n)):
+                        for b in ti.static(range(n)):
+                            stats_out[i, f, a * n + b] = PtP[a, b]
+                        stats_out[i, f, n * n + a] = Ptt[a]
+                    stats_out[i, f, n * n + n] = tt
+                    stats_out[i, f, n * n + n + 1] = ti.cast(cnt, ti.f64)
+                elif ti.static(reg.data_driven):
                     xs, lamf = reg.solve_data(PtP, Ptt, tt, cnt, p)
                     if ti.static(reg.hybrid):  # ill-conditioned particles: the layout's ridge
                         if lam_in[i] > 0.0:

@@ -44,31 +44,33 @@ ADAPTIVE_RULES: dict[str, type[Regularizer]] = {
 DEFAULT_ADAPTIVE_RULE = "kalman"
 
 
+def _rule(options: dict | None) -> str:
+    rule = (options or {}).get("rule") or DEFAULT_ADAPTIVE_RULE
+    if rule not in ADAPTIVE_RULES:
+        raise ValueError(f"regularizer.rule={rule!r} is not one of {sorted(ADAPTIVE_RULES)}")
+    return rule
+
+
 def regularizer_class(name: str, options: dict | None = None) -> type[Regularizer]:
     """The class ``make_regularizer(name, ..., **options)`` builds (``adaptive`` resolves its
     ``rule``); raises a ValueError naming the key and the allowed values."""
     if name not in REGULARIZERS:
         raise ValueError(f"regularizer={name!r} is not one of {sorted(REGULARIZERS)}")
-    if name != "adaptive":
-        return REGULARIZERS[name]
-    rule = (options or {}).get("rule") or DEFAULT_ADAPTIVE_RULE
-    if rule not in ADAPTIVE_RULES:
-        raise ValueError(f"regularizer.rule={rule!r} is not one of {sorted(ADAPTIVE_RULES)}")
-    return ADAPTIVE_RULES[rule]
+    return ADAPTIVE_RULES[_rule(options)] if name == "adaptive" else REGULARIZERS[name]
 
 
 def make_regularizer(name: str, dim: int, **options) -> Regularizer:
+    """Build ``name`` with its options; each class rejects options it does not know (a
+    ``rule`` outside ``adaptive`` included), naming them and the allowed ones."""
     cls = regularizer_class(name, options)
-    if name == "adaptive":
-        rule = options.pop("rule", None) or DEFAULT_ADAPTIVE_RULE
-        try:
-            return cls(dim, **options)
-        except ValueError as exc:
-            raise ValueError(f"regularizer=adaptive (rule={rule!r}): {exc}") from exc
-    if "rule" in options:
-        raise ValueError(f"regularizer {name!r} got unknown option(s) ['rule']; "
-                         "only regularizer=adaptive takes a rule")
-    return cls(dim, **options)
+    if name != "adaptive":
+        return cls(dim, **options)
+    rule = _rule(options)
+    options.pop("rule", None)
+    try:
+        return cls(dim, **options)
+    except ValueError as exc:
+        raise ValueError(f"regularizer=adaptive (rule={rule!r}): {exc}") from exc
 
 
 __all__ = ["ADAPTIVE_RULES", "DEFAULT_ADAPTIVE_RULE", "REGULARIZERS", "Regularizer",

@@ -55,19 +55,17 @@ def build(spec: RunSpec):
     state["ids"] = np.arange(len(sc.x))
     effects = [make_effect(name, **(params or {})) for name, params in spec.effects.items()]
     pipeline = Pipeline(effects, provided=("x", "V", "ids") + tuple(sc.initial))
-    ctx = StepContext(exact=sc.exact, wrap=sc.domain.wrap)
+    h = spec.h_over_dx * sc.dx
+    dt, n_steps = spec.time.resolve(sc.t_end, sc.exact, h)  # CFL mode resolves it from the scene
+    ctx = StepContext(exact=sc.exact, wrap=sc.domain.wrap, dt=dt, n_steps=n_steps)
     reg_options = dict(spec.regularizer_options)
     if "dt" in regularizer_class(spec.regularizer, reg_options).option_keys:
-        # kalman's Q = q dt: the step the run will take (CFL mode resolves it from the scene)
-        reg_options.setdefault("dt", spec.time.resolve(sc.t_end, sc.exact, spec.h_over_dx * sc.dx)[0])
+        reg_options.setdefault("dt", dt)  # kalman's Q = q dt: the step the run will take
     if pipeline.needs_operators:
         from taichi_sph2.operators.service import Operators
 
-        ctx.ops = Operators(2, spec.kernel, spec.regularizer, reg_options,
-                            spec.h_over_dx * sc.dx, sc.dx, sc.domain, spec.capacity,
-                            lam_A=spec.lam_A, on_overflow=spec.on_overflow)
-    ctx.support_radius = (ctx.ops.engine.kernel.support_radius(ctx.ops.h) if ctx.ops is not None
-                          else 2.0 * spec.h_over_dx * sc.dx)
+        ctx.ops = Operators(2, spec.kernel, spec.regularizer, reg_options, h, sc.dx, sc.domain,
+                            spec.capacity, lam_A=spec.lam_A, on_overflow=spec.on_overflow)
     pipeline.setup(state, ctx)
     for name, init in sc.initial.items():
         if name in state:
@@ -79,8 +77,7 @@ def run(spec: RunSpec, on_row=None, on_snapshot=None, should_stop=lambda: False,
         on_start=None):
     """Run to ``t_end``; ``on_row``/``on_snapshot`` receive rows and arrays as they appear."""
     sc, state, pipeline, ctx = build(spec)
-    dt, n_steps = spec.time.resolve(sc.t_end, sc.exact, spec.h_over_dx * sc.dx)
-    ctx.dt = dt
+    dt, n_steps = ctx.dt, ctx.n_steps
     every = max(1, int(round(spec.metrics_every / dt))) if n_steps else 1
     out_steps = {int(round(t / dt)) for t in spec.output_times if t <= sc.t_end + 1e-12} \
         if n_steps else {0}
