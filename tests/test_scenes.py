@@ -246,3 +246,27 @@ def test_a_mid_run_permutation_is_followed_by_every_particle_array(scene, reg):
     for k in ref:
         assert np.allclose(got[k], ref[k], rtol=rtol, atol=REORDER_ROUNDOFF_REL * np.abs(ref[k]).max()), k
     assert all(abs(a - b) <= 1 for a, b in zip(it_got, it_ref)), (it_got, it_ref)
+
+
+def test_a_second_layout_in_a_step_does_not_advance_the_kalman_history():
+    """Shifting rebuilds the layout within a step: with ``advance_history=False`` and
+    ``commit=False`` the stored covariance and mean stay those of the step's first layout,
+    while the second evaluation still uses the mean as its prior (x != K y)."""
+    dx = 1.0 / 24
+    dom = Domain(2, (0.0, 0.0), (1.0, 1.0), (True, True))
+    x = dom.wrap(perturbed_lattice([24, 24], dx, 0.45, seed=2))
+    V = np.full(len(x), dx * dx)
+    u = np.stack([np.sin(2 * np.pi * x[:, 0]), np.cos(2 * np.pi * x[:, 1])], 1)
+    ops = Operators(2, "wendland_c2", "kalman", {"tau": np.inf}, 1.2 * dx, dx, dom)
+    for _ in range(2):  # initialise, then one filtered step
+        ops.update(x, V)
+        ops.apply(u, group="u")
+    P, mean = ops._P.copy(), ops._means["u"].copy()
+    moved = dom.wrap(x + 0.05 * dx * np.sin(9 * x))
+    ops.update(moved, V, advance_history=False)
+    out = ops.apply(u, group="u", commit=False)
+    assert np.array_equal(ops._P, P) and np.array_equal(ops._means["u"], mean)
+    Ky = np.einsum("iab,ikb->ika", ops.layout["R"], out["y"])
+    assert np.abs(out["x"] - Ky).max() > 1e-6 * np.abs(out["x"]).max()  # the prior entered
+    ops.update(moved, V)  # the next step's layout advances it again
+    assert not np.array_equal(ops._P, P)

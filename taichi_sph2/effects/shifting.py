@@ -5,7 +5,10 @@
     u_i <- u_i + dr_i . <grad u>_(2),i + 1/2 s(dr_i) . x_i^(u)     (per component)
 
 The layout is rebuilt at the updated positions r^{n+1} first (shifting then costs a second
-layout per step), so dr and the gradients of u^{n+1} belong to the same configuration.
+layout per step), so dr and the gradients of u^{n+1} belong to the same configuration. With a
+history-carrying regularizer (kalman) that second layout and evaluation use the stored
+covariance and the velocity's mean as the prior but do not advance them: the filter takes one
+step per time step.
 """
 
 import numpy as np
@@ -33,14 +36,14 @@ class Shifting(Effect):
 
     def apply(self, state, ctx):
         ops = ctx.ops
-        ops.update(state["x"], state["V"])
+        ops.update(state["x"], state["V"], advance_history=False)
         h = ops.h
         w_dx = float(ops.engine.kernel.w_np(ops.dx, h))
         dr = np.zeros((len(state["x"]), state.dim))
         ops.engine.shifting_displacement(
             ops.x, ops.V, ops.nl.nbr, ops.nl.count, ops.domain.box_array(), h, w_dx,
             self.C * self.U * ctx.dt * h, self.R, self.n, self.cap * h, dr)
-        out = ops.apply(state["u"])  # no Kalman group: a diagnostic evaluation
+        out = ops.apply(state["u"], group="u", commit=False)
         s = monomials(dr)
         state["u"][:] = (state["u"] + np.einsum("ia,ika->ik", dr, out["g2"])
                          + 0.5 * np.einsum("im,ikm->ik", s, out["x"]))

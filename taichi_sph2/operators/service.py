@@ -166,7 +166,10 @@ class Operators:
         self.layout = None
         self._ppe = None
 
-    def update(self, x, V, diagnostics: bool = True):
+    def update(self, x, V, diagnostics: bool = True, advance_history: bool = True):
+        """New layout at ``x``. ``advance_history=False`` (a second layout within the same time
+        step, e.g. for shifting) predicts from the stored Kalman covariance without replacing
+        it, so the filter takes one step per time step."""
         self.x = np.ascontiguousarray(x, dtype=np.float64)
         self.V = np.ascontiguousarray(V, dtype=np.float64)
         self.nl = self.cells.build(self.x, self.engine.kernel.support_radius(self.h), self.domain,
@@ -181,15 +184,17 @@ class Operators:
         self.layout = compute_layout(self.engine, self.reg, self.x, self.V, self.h, self.lam_A,
                                      self.domain, self.nl, self.H0, self.H0inv, self._P,
                                      diagnostics=diagnostics)
-        if self.stateful:
+        if self.stateful and advance_history:
             self._P = self.layout["aux_out"].copy()
         self._ppe = None
         self._ppe_clip = None
         self.n_layouts += 1
         return self.layout
 
-    def apply(self, phi, group: str | None = None) -> dict:
-        """Operators on ``phi`` (N, K) for the current layout; arrays in (N, K, ...) order."""
+    def apply(self, phi, group: str | None = None, commit: bool = True) -> dict:
+        """Operators on ``phi`` (N, K) for the current layout; arrays in (N, K, ...) order.
+        With a stateful regularizer, ``group``'s stored mean is the prior; ``commit=False``
+        uses it without storing the new estimate (a second evaluation within a time step)."""
         phi = np.ascontiguousarray(phi, dtype=np.float64)
         phi = phi[:, None] if phi.ndim == 1 else phi
         b = None
@@ -198,7 +203,7 @@ class Operators:
             b = self.reg.offset(self.layout["R"], self.layout["M"], self._means[group])
         out = compute_fields(self.engine, self.reg, self.x, self.V, self.h, self.domain,
                              self.nl, self.layout, phi, b)
-        if self.stateful and group is not None:
+        if self.stateful and group is not None and commit:
             self._means[group] = out["x"].copy()
         return out
 
