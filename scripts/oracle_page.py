@@ -46,7 +46,8 @@ def worst(rep: Path, err: str):
     w["where"] = w["case"].map(short) + ", t = " + w["t"].map(lambda t: f"{t:g}")
     for c in ("median_ratio", "worst_ratio"):  # 2 decimals; an exploded run in powers of ten
         w[c] = w[c].map(lambda v: f"{v:.2f}" if v < 1e3 else f"{v:.1e}")
-    return w[["label", "median_ratio", "worst_ratio", "where"]].to_markdown(index=False)
+    return w[["label", "median_ratio", "worst_ratio", "where"]].to_markdown(index=False,
+                                                                          disable_numparse=True)
 
 
 def per_time(rep: Path, err: str, label: str):
@@ -84,7 +85,8 @@ def main(kin, hold, static, dyn, shift):
     print(f"""# An automatic regularizer: the oracle study (issue #9)
 
 Produced by the commands in `scripts/oracle_page.py`; the runs were made with commits 026e3cb
-(`evidence_pooled`: 68cc0ec) of this repository, whose numerics later commits do not change. The
+(`evidence_pooled`: 68cc0ec; the shifted `kalman`/`kalman_ungated` runs: e463be6, after the
+shifting fix) of this repository, whose numerics later commits do not change. The
 *oracle* is, per case and output time, the best fixed λ of the log grid 1e-6 … 1e-1 chosen
 afterwards; every entry is a regularizer's relative L2 error divided by the oracle's
 (< 1 beats it). Goal: ERR ∇²v_x within 1.2× and ERR ∇v_x within 1.1× at every time, every case,
@@ -114,8 +116,9 @@ and never worse than the full inverse where that is stable.
 ## Kinematic Taylor–Green family (h/dx ∈ {{1.2, 1.5}}, k ∈ {{π, 2π}}, to t = 2 s)
 
 The gate's τ was chosen on this family and the shifted dynamic TGV (τ = 0.1, 0.2, 0.3, 0.4, 0.6
-tried; 0.1–0.2 lose up to 2.4× here, 0.4–0.6 lag the full inverse by up to 1.11× in the shifted
-run, 0.3 balances both). ERR ∇²v_x / oracle:
+tried; 0.1–0.2 lose up to 2.4× here, 0.4–0.6 lagged the full inverse by up to 1.11× in the
+shifted run *as it was then computed*, with a since-fixed defect: the shifting step advanced
+the Kalman covariance a second time per step; see the verdict). ERR ∇²v_x / oracle:
 
 {worst(kin, "err_lap_vx")}
 

@@ -60,7 +60,8 @@ def main(kin, dyn, shift):
     print(f"""# Results: the paper's Taylor-Green experiments, produced by the package
 
 Produced by the commands in `scripts/results_page.py` (its docstring); the runs were made with
-commit 026e3cb, whose numerics later commits do not change; relative L2 errors over all particles (formulation §9.1.3); Δx = 0.05, h = 1.2Δx,
+commit 026e3cb (the shifted `kalman`/`kalman_ungated` runs: e463be6, after the shifting fix),
+whose numerics later commits do not change; relative L2 errors over all particles (formulation §9.1.3); Δx = 0.05, h = 1.2Δx,
 Δt = 1e-3 s, k = π.
 
 ## Kinematic surrogate (formulation §9.1.6, `experiment=paper_tgv_kinematic`)

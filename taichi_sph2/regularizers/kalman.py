@@ -30,11 +30,10 @@ Conditioning gate (``tau``, default 0.3; ``tau = inf`` turns it off): ``r_k`` is
 lattice, r_k = r_min: the gain is M_k^-1, the estimate is the full inverse and P collapses;
 the history then carries that last well-posed Hessian through the steps in which M_k
 degenerates. ``||dH||`` measures disorder, not ill-conditioning (issue #9), so without the
-gate the filter also blends well-posed measurements with its lagging prediction: in the
-shifted dynamic TGV that made the Laplacian 1.12x worse than the full inverse at t = 0.2 s;
-with tau = 0.3 it is within 1.02x there, and the kinematic family stays within 1.17x of the
-oracle (docs/automatic_regularizer.md; tau = 0.1 ... 0.6 tried). The seed's formulas are
-``variant=literal, tau=inf``.
+gate the filter also blends well-posed measurements with its lagging prediction: where the
+full inverse is stable it is then up to 1.07x worse than it, with tau = 0.3 within 1.02x, and
+the kinematic family stays within 1.17x of the best fixed lambda (docs/automatic_regularizer.md;
+tau = 0.1 ... 0.6 tried). The seed's formulas are ``variant=literal, tau=inf``.
 
 ``r_k`` is floored at ``r_min`` so S stays invertible. ``lam_i`` reports the effective ratio
 ``r_k / mean(diag P^-)`` (the lambda = alpha / beta analogue).
