@@ -5,7 +5,7 @@ Taichi or the solver, so ``runs/`` copied back from a cluster can be reported on
     python -m analysis report runs/paper_tgv/2026-... [-o report_dir]
 """
 
-from analysis.collect import collect
-from analysis.report import build_report
+from .collect import collect
+from .report import build_report
 
 __all__ = ["build_report", "collect"]

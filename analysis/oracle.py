@@ -20,7 +20,7 @@ def case_key(overrides: str) -> str:
 
 
 def oracle_table(runs: pd.DataFrame, summary: pd.DataFrame, error: str) -> pd.DataFrame:
-    """Long table: case, t, label, error, oracle, oracle_lam, ratio."""
+    """Long table: case, t, label, series (the run), error, oracle, oracle_lam, ratio."""
     s = summary.dropna(subset=["t"]).merge(runs[["run_dir", "overrides"]], on="run_dir")
     s["case"] = s["overrides"].map(case_key)
     rows = []
@@ -30,7 +30,8 @@ def oracle_table(runs: pd.DataFrame, summary: pd.DataFrame, error: str) -> pd.Da
             continue
         best = fixed.loc[fixed[error].idxmin()]
         for _, r in g.iterrows():
-            rows.append({"case": case, "t": t, "label": r["label"], "error": r[error],
+            rows.append({"case": case, "t": t, "label": r["label"],
+                         "series": r.get("series", r["label"]), "error": r[error],
                          "oracle": best[error], "oracle_lam": best["lam"],
                          "ratio": r[error] / best[error] if best[error] > 0 else np.nan})
     return pd.DataFrame(rows)

@@ -6,27 +6,38 @@ interrupted and incomplete runs appear with their status; they never stop the re
 """
 
 import base64
+import logging
 import math
+import os
+import re
+import tempfile
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from analysis import style, tables
-from analysis.collect import collect
-from analysis.figures.cost import accuracy_vs_cost, convergence
-from analysis.figures.fields import load_snapshot, particle_maps
-from analysis.figures.timeseries import component_errors, error_timeseries
+from . import style, tables
+from .collect import collect
+from .figures.cost import accuracy_vs_cost, convergence
+from .figures.fields import load_snapshot, particle_maps, snapshot_times
+from .figures.timeseries import BREAKDOWN, component_errors, error_timeseries
+
+log = logging.getLogger("analysis")
+#: columns of report.md's run summary (the full err_summary is linked as CSV)
+SUMMARY_ERRORS = ("err_grad_vx", "err_lap_vx", "err_grad_p")
+#: tables wider than this are linked from report.md, not shown
+MD_MAX_COLS = 12
 
 
 def _order_labels(labels):
     def key(label):
-        if label == "none":
+        if label.split(" [")[0] == "none":
             return (0, 0.0, label)
         if label.startswith("fixed"):
+            lam = re.search(r"lam=([^,)\]]+)", label)
             try:
-                return (1, float(label.split("=")[1].rstrip(")")), label)
-            except (IndexError, ValueError):
+                return (1, float(lam.group(1)), label)
+            except (AttributeError, ValueError):
                 return (1, math.inf, label)
         return (2, 0.0, label)
 
@@ -43,36 +54,44 @@ def build_report(paths, out_dir, t_fields: float = 0.29, t_cost: float | None = 
     if runs.empty:
         raise SystemExit(f"no runs found below {', '.join(map(str, paths))} "
                          "(looked for result.json, metrics.csv or .hydra/)")
-    written: dict = {"tables": {}, "figures": {}, "notes": {}}
+    written: dict = {"tables": {}, "figures": {}, "notes": {}, "skipped": []}
     summary = tables.err_summary(runs, metrics)
+    _csv(tables.readable_summary(summary, SUMMARY_ERRORS), out / "summary.csv", written, "summary",
+         "One row per run: status, t_fail and the relative L2 errors and median lambda at the "
+         "scene's last common output time t (the last one every ok run reached).")
     _csv(summary, out / "err_summary.csv", written, "err_summary",
          "Every run at every output time: errors, percentiles, lambda and kappa statistics.")
     for err in tables.ERRORS:
         piv = tables.err_table(summary, err)
         if not piv.empty and piv.drop(columns=["status", "t_fail"]).notna().any().any():
-            _csv(piv, out / f"err_table_{err}.csv", written, f"err_table_{err}",
+            _csv(piv.reset_index(), out / f"err_table_{err}.csv", written, f"err_table_{err}",
                  f"Relative L2 {err} per regularizer (rows) at the paper's output times.")
     _csv(tables.cost(runs), out / "cost.csv", written, "cost",
          "Particles, steps, wall seconds in total, per step and per effect, first step "
          "(includes compilation).")
     kin = tables.kinematic_table(summary)
     if not kin.empty:
-        _csv(kin, out / "kinematic_table.csv", written, "kinematic_table",
-             "Kinematic TGV (formulation §9.1.6): SPH(1)/SPH(2) gradient and Laplacian errors "
+        _csv(kin.reset_index(), out / "kinematic_table.csv", written, "kinematic_table",
+             "Kinematic TGV (docs/metrics.md): SPH(1)/SPH(2) gradient and Laplacian errors "
              "and max kappa(M) at t = 0.2, 0.29, 0.4, 0.5.")
     if len(metrics):
-        labels = _order_labels(metrics["label"].dropna())
+        labels = _order_labels(metrics["series"].dropna())
         for scene, ms in metrics.groupby("scene"):
             if ms["t"].nunique() < 2:
+                written["skipped"].append(f"fig3/fig4 {scene}: one output time only")
                 continue
-            lab = [l for l in labels if l in set(ms["label"])]
+            lab = [l for l in labels if l in set(ms["series"])]
             fig = error_timeseries(ms, lab)
             _png(fig, out / f"fig3_errors_{scene}.png", written, f"fig3_{scene}",
-                 f"{scene}: ERR grad v_x (top) and ERR lap v_x (bottom) against time, one panel "
-                 "per regularizer; the band is the 50-99 % range of per-particle errors.")
+                 f"{scene}: ERR grad v_x (upper block) and ERR lap v_x (lower block) against "
+                 "time, one panel per regularizer, y shared within a block; the band is the "
+                 "50-99 % range of per-particle errors. Each curve stops at the last sample "
+                 f"before its relative L2 error exceeds {BREAKDOWN:g} (breakdown) or at the run's "
+                 "t_fail; a cut panel says where.")
             fig = component_errors(ms, lab)
             _png(fig, out / f"fig4_components_{scene}.png", written, f"fig4_{scene}",
-                 f"{scene}: relative error of each Hessian component x = (u_xx, u_yy, 2u_xy).")
+                 f"{scene}: relative error of each Hessian component x = (u_xx, u_yy, 2u_xy), "
+                 f"each curve stopped before it exceeds {BREAKDOWN:g}.")
         _field_figures(runs, out, t_fields, written)
         _cost_figure(runs, summary, out, t_cost, error, written)
         _convergence(runs, summary, out, written)
@@ -81,8 +100,23 @@ def build_report(paths, out_dir, t_fields: float = 0.29, t_cost: float | None = 
     return written
 
 
+def _atomic(path: Path, write) -> None:
+    """``write(tmp_path)`` into a temporary file of the same folder, then rename it over ``path``."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
+    os.close(fd)
+    umask = os.umask(0)
+    os.umask(umask)
+    try:
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private; a report is not
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        os.unlink(tmp)
+        raise
+
+
 def _oracle(runs, summary, out, written):
-    from analysis.oracle import oracle_table, worst_ratio
+    from .oracle import oracle_table, worst_ratio
 
     for err in ("err_grad_vx", "err_lap_vx"):
         tab = oracle_table(runs, summary, err)
@@ -98,70 +132,108 @@ def _oracle(runs, summary, out, written):
             if label.startswith("fixed"):
                 continue
             g = g.sort_values("t")
-            for case, gc in g.groupby("case"):
-                ax.semilogy(gc["t"], gc["ratio"], marker=".", color=style.colour(label),
-                            label=label if case == g["case"].iloc[0] else None, lw=1)
+            for k, (_, gc) in enumerate(g.groupby(["case", "series"])):  # one line per run
+                gc = gc[gc["error"] <= BREAKDOWN]  # past breakdown the ratio means nothing
+                ax.semilogy(gc["t"], gc["ratio"], **style.line(label), ms=4,
+                            color=style.colour(label), label=label if k == 0 else None, lw=1)
         ax.axhline(1.0, color="k", lw=0.8)
         ax.axhline(1.2 if "lap" in err else 1.1, color="k", ls="--", lw=0.8, label="goal")
         ax.set_xlabel("t [s]")
         ax.set_ylabel(f"{err} / oracle")
+        style.short_log_ticks(ax.yaxis)
         ax.legend(fontsize=6, ncol=2)
         fig.tight_layout()
         _png(fig, out / f"fig7_oracle_{err}.png", written, f"fig7_oracle_{err}",
-             f"Ratio of {err} to the per-time best fixed lambda (1 = oracle, dashed = goal).")
+             f"Ratio of {err} to the per-time best fixed lambda (1 = oracle, dashed = goal); "
+             f"samples past breakdown ({err} > {BREAKDOWN:g}) are not drawn (they are in the CSV).")
 
 
 def _csv(df, path, written, key, note):
-    df.to_csv(path)
+    """Written without the index (tables that have a meaningful one reset it first)."""
+    _atomic(path, lambda tmp: df.to_csv(tmp, index=False))
     written["tables"][key] = path
     written["notes"][key] = note
 
 
 def _png(fig, path, written, key, note):
-    fig.savefig(path)
+    _atomic(path, lambda tmp: fig.savefig(tmp, format="png"))
     style.plt.close(fig)
     written["figures"][key] = path
     written["notes"][key] = note
 
 
 def _field_figures(runs, out, t, written):
+    """Figs. 1-2 at the output time nearest to ``t`` that both runs have (each its nearest where
+    they share none): ``none`` and the paper's rule, or the first other regularizer."""
     for scene, rs in runs.groupby("scene"):
-        panels = []
-        # the paper's rule (its config name, or adaptive(rule=paper) from an override)
-        paper = next((lb for lb in ("adaptive_paper", "adaptive(rule=paper)") if lb in set(rs["label"])),
-                     "adaptive_paper")
-        for label in ("none", paper):
-            for run_dir in rs[rs["label"] == label].sort_values("status", key=lambda s: s != "ok")["run_dir"]:
-                snap = load_snapshot(run_dir, t)
-                if snap is not None:
-                    panels.append((label, snap))
-                    break
-        if len(panels) == 2:
-            _png(particle_maps(panels, "lam", "lambda_i"), out / f"fig1_lambda_{scene}.png",
-                 written, f"fig1_{scene}",
-                 f"{scene}: particles coloured by lambda_i at t = {t} s (none left, the "
-                 "paper's adaptive rule right, shared log scale; lambda = 0 shown at the floor).")
-            _png(particle_maps(panels, "e_grad", "|grad v_x error| / (U k F)"),
-                 out / f"fig2_grad_error_{scene}.png", written, f"fig2_{scene}",
-                 f"{scene}: per-particle grad v_x error at t = {t} s, shared log scale.")
+        have = set(rs["label"])
+        paper = next((lb for lb in ("adaptive_paper", "adaptive(rule=paper)") if lb in have), None)
+        rest = [lb for lb in _order_labels(have) if lb != "none"]
+        other = paper or next((lb for lb in rest if not lb.startswith("fixed")), None) or next(
+            iter(rest), None)
+        if "none" not in have or other is None:
+            written["skipped"].append(f"fig1/fig2 {scene}: needs a run of none and of another "
+                                      "regularizer")
+            continue
+        picks = []
+        for label in ("none", other):
+            cand = rs[rs["label"] == label].sort_values("status", key=lambda s: s != "ok")
+            run_dir = next((d for d in cand["run_dir"] if snapshot_times(d)), None)
+            if run_dir is not None:
+                picks.append((label, run_dir))
+        if len(picks) < 2:
+            written["skipped"].append(f"fig1/fig2 {scene}: no snapshots in the none and {other} runs")
+            continue
+        common = set(snapshot_times(picks[0][1])) & set(snapshot_times(picks[1][1]))
+        panels = [(lb, load_snapshot(d, t, times=common or None)) for lb, d in picks]
+        if any(snap is None for _, snap in panels):
+            written["skipped"].append(f"fig1/fig2 {scene}: a snapshot could not be read")
+            continue
+        used = sorted({round(float(snap["t"]), 6) for _, snap in panels})
+        at = " and ".join(f"{u:g}" for u in used)
+        when = f"t = {at} s" + ("" if used == [round(t, 6)] else f" (nearest output to the "
+                                                                   f"requested {t:g} s)")
+        side = "the paper's adaptive rule" if paper else other
+        _png(particle_maps(panels, "lam", "lambda_i", suptitle=f"{scene}: lambda_i at {when}"),
+             out / f"fig1_lambda_{scene}.png", written, f"fig1_{scene}",
+             f"{scene}: particles coloured by lambda_i at {when} (none left, {side} right, "
+             "shared log scale; lambda = 0 shown at the floor).")
+        _png(particle_maps(panels, "e_grad", "|grad v_x error| / (U k F)",
+                           suptitle=f"{scene}: grad v_x error at {when}"),
+             out / f"fig2_grad_error_{scene}.png", written, f"fig2_{scene}",
+             f"{scene}: per-particle grad v_x error at {when} (none left, {side} right), "
+             "shared log scale.")
 
 
 def _cost_figure(runs, summary, out, t_cost, error, written):
+    """Accuracy against wall seconds per simulated second (wall per step / dt) where the
+    scene's runs step in time, per step for static runs."""
     for scene, rs in runs.groupby("scene"):
         s = summary[summary["scene"] == scene].dropna(subset=["t"])
         if s.empty or error not in s:
             continue
         t = t_cost if t_cost is not None else float(s["t"].max())
-        at = s[np.isclose(s["t"], t)][["run_dir", error]]
-        pts = rs.merge(at, on="run_dir", how="left")
-        if pts["wall_per_step_s"].notna().sum() < 1:
+        at = s[np.isclose(s["t"].astype(float), t)][["run_dir", error]]
+        pts = rs.merge(at, on="run_dir", how="left").reset_index(drop=True)
+        broken = pts[error] > BREAKDOWN  # past breakdown: no accuracy to weigh against cost
+        pts.loc[broken, error] = np.nan
+        cost = "wall_per_sim_s" if pts["wall_per_sim_s"].notna().any() else "wall_per_step_s"
+        if pts[cost].notna().sum() < 1:
+            written["skipped"].append(f"fig5 {scene}: no run has a wall time per step")
             continue
-        fig, front = accuracy_vs_cost(pts, error)
+        fig, front = accuracy_vs_cost(pts, error, cost)
+        unit = ("wall seconds per simulated second (wall per step / dt)"
+                if cost == "wall_per_sim_s" else "wall seconds per step")
+        missing = pts.loc[pts[cost].isna(), "series"].tolist()
         _png(fig, out / f"fig5_accuracy_cost_{scene}.png", written, f"fig5_{scene}",
-             f"{scene}: {error} at t = {t:g} s against wall seconds per step, one point per run "
-             "(x: not ok, no error at that time); the dashed line is the Pareto front.")
-        pts.assign(pareto=front)[["label", "status", "wall_per_step_s", error, "pareto"]].to_csv(
-            out / f"pareto_{scene}.csv", index=False)
+             f"{scene}: {error} at t = {t:g} s against {unit}, one point per run "
+             "(x: not ok; no point: no error at that time); the dashed line is the Pareto front."
+             + (f" Not shown (no wall time): {', '.join(missing)}." if missing else "")
+             + (f" Past breakdown ({error} > {BREAKDOWN:g}, not drawn): "
+                f"{', '.join(pts.loc[broken, 'series'])}." if broken.any() else ""))
+        pareto = pts.assign(pareto=front)[["series", "status", cost, error, "pareto"]]
+        _csv(pareto, out / f"pareto_{scene}.csv", written, f"pareto_{scene}",
+             f"{scene}: the points of fig5 and whether each is on the Pareto front.")
 
 
 def _convergence(runs, summary, out, written):
@@ -186,29 +258,47 @@ def _convergence(runs, summary, out, written):
              "O(dx^2) guides; the observed orders are in the CSV.")
 
 
+def _md_table(df) -> str:
+    if _has_tabulate():  # blanks, not "nan"
+        return df.astype(object).where(df.notna(), None).to_markdown(index=False, floatfmt=".3g")
+    return "```\n" + df.to_string(index=False) + "\n```"
+
+
 def _markdown(runs, out, written):
     lines = ["# taichi_sph2 report", ""]
-    status = runs.groupby(["scene", "label"])[["status", "t_fail"]].first().reset_index()
-    lines += ["## Runs", "", f"{len(runs)} runs below the given directories.", "",
-              status.to_markdown(index=False) if _has_tabulate() else status.to_string(), ""]
+    counts = runs["status"].value_counts()
+    cols = [c for c in ("series", "scene", "status", "t_fail", "run_id") if c in runs]
+    lines += ["## Runs", "", f"{len(runs)} runs below the given directories: "
+              + ", ".join(f"{n} {st}" for st, n in counts.items()) + ".", "",
+              _md_table(runs.sort_values(["scene", "series"], na_position="last")[cols]), ""]
+    bad = runs[runs["status"] != "ok"]
+    if len(bad):
+        reason = bad["reason"].fillna("").astype(str).str.replace("|", "/").str.slice(0, 160)
+        lines += ["## Runs not ok", "", "Failed, diverged, interrupted, incomplete (no "
+                  "result.json) and damaged (a file could not be read: skipped) runs.", "",
+                  _md_table(bad.assign(reason=reason)[["status", "series", "t_fail", "reason",
+                                                        "run_dir"]]), ""]
+    if written["skipped"]:
+        lines += ["## Figures not drawn", ""] + [f"- {w}" for w in written["skipped"]] + [""]
     for key, path in written["tables"].items():
         lines += [f"## {key}", "", written["notes"][key], "", f"[{path.name}]({path.name})", ""]
         df = pd.read_csv(path)
-        if len(df) <= 40:
-            lines += [df.to_markdown(index=False, floatfmt=".3g") if _has_tabulate()
-                      else "```\n" + df.to_string() + "\n```", ""]
+        if len(df) <= 40 and len(df.columns) <= MD_MAX_COLS:
+            lines += [_md_table(df), ""]
+        else:
+            lines += [f"({len(df)} rows x {len(df.columns)} columns: see the CSV.)", ""]
     for key, path in written["figures"].items():
         lines += [f"## {key}", "", f"![{key}]({path.name})", "", written["notes"][key], ""]
     md = "\n".join(lines)
-    (out / "report.md").write_text(md)
+    _atomic(out / "report.md", lambda tmp: Path(tmp).write_text(md))
     html = ["<html><head><meta charset='utf-8'><title>taichi_sph2 report</title></head><body>"]
     for key, path in written["figures"].items():
         b64 = base64.b64encode(path.read_bytes()).decode()
         html += [f"<h2>{key}</h2><img src='data:image/png;base64,{b64}'/><p>{written['notes'][key]}</p>"]
     for key, path in written["tables"].items():
         html += [f"<h2>{key}</h2><p>{written['notes'][key]}</p>",
-                 pd.read_csv(path).to_html(float_format=lambda v: f"{v:.3g}")]
-    (out / "report.html").write_text("\n".join(html + ["</body></html>"]))
+                 pd.read_csv(path).to_html(index=False, float_format=lambda v: f"{v:.3g}")]
+    _atomic(out / "report.html", lambda tmp: Path(tmp).write_text("\n".join(html + ["</body></html>"])))
     written["report"] = out / "report.md"
 
 

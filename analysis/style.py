@@ -16,6 +16,25 @@ BASE_COLOURS = {
 }
 FIXED_CMAP = plt.get_cmap("Blues")
 
+#: (line style, marker) per regularizer, so labels of one colour (adaptive and kalman by design)
+#: or of look-alike colours (kalman and kalman_ungated) still read apart on one axes.
+LINES = {
+    "none": ("-", "o"), "adaptive_paper": ("-", "s"), "adaptive": ("--", "D"),
+    "kalman": ("-", "^"), "kalman_ungated": (":", "v"), "tsvd": ("-.", "P"),
+    "det_blend": ("--", "X"), "evidence": ("-", "h"), "evidence_pooled": ("--", "H"),
+    "gcv": ("-.", "*"), "conditioning": ("-", "<"), "conditioning_tau0.25": ("--", ">"),
+    "adaptive_operator_prior": (":", "d"), "fixed": ("-", "p"),
+}
+
+
+def line(label: str) -> dict:
+    """``ls`` and ``marker`` keyword arguments of a label (its base name before ``(`` / ``[``)."""
+    base = label.split("(")[0].split(" [")[0]
+    if base.startswith("fixed"):
+        base = "fixed"
+    ls, marker = LINES.get(base, LINES.get(base.split("_")[0], ("-", "o")))
+    return {"ls": ls, "marker": marker}
+
 
 def colour(label: str, lam=None) -> str:
     if label.startswith("fixed"):
@@ -23,7 +42,7 @@ def colour(label: str, lam=None) -> str:
 
         lv = np.log10(lam) if lam and lam > 0 else -4
         return FIXED_CMAP(0.35 + 0.6 * (lv + 6) / 5)
-    base = label.split("(")[0]
+    base = label.split("(")[0].split(" [")[0]
     return BASE_COLOURS.get(base, BASE_COLOURS.get(base.split("_")[0], "#7f7f7f"))
 
 
@@ -32,3 +51,21 @@ def apply() -> None:
         "figure.dpi": 110, "savefig.dpi": 130, "font.size": 9, "axes.grid": True,
         "grid.alpha": 0.3, "legend.fontsize": 7, "axes.titlesize": 9,
     })
+
+
+def short_log_ticks(axis) -> None:
+    """Three significant digits on a log axis spanning under a decade (its minor labels were
+    printed as 5.96241e-02); call it after plotting. Wider axes keep matplotlib's labels."""
+    import warnings
+
+    import numpy as np
+    from matplotlib.ticker import FuncFormatter
+
+    with warnings.catch_warnings():  # an axis with no positive data warns here
+        warnings.simplefilter("ignore", UserWarning)
+        lo, hi = sorted(axis.get_view_interval())
+    if not (lo > 0 and np.log10(hi / lo) < 1):
+        return
+    fmt = FuncFormatter(lambda v, _: f"{v:.3g}")
+    axis.set_major_formatter(fmt)
+    axis.set_minor_formatter(fmt)

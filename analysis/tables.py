@@ -21,9 +21,32 @@ def err_summary(runs: pd.DataFrame, metrics: pd.DataFrame, times=PAPER_TIMES) ->
     # the runs' own output times (flag written by the runner); fixed times as a fallback
     m = metrics[metrics["output"].astype(bool)] if "output" in metrics else _at_times(metrics, times)
     keep = ["run_dir", "t"] + cols
-    out = runs[["run_dir", "label", "regularizer", "lam", "scene", "dx", "status", "t_fail"]].merge(
-        m[keep] if len(m) else pd.DataFrame(columns=keep), on="run_dir", how="left")
-    return out.sort_values(["scene", "label", "t"], na_position="last").reset_index(drop=True)
+    out = runs[["run_dir", "label", "series", "regularizer", "lam", "scene", "dx", "status",
+                "t_fail"]].merge(m[keep] if len(m) else pd.DataFrame(columns=keep), on="run_dir",
+                                 how="left")
+    return out.sort_values(["scene", "series", "t"], na_position="last").reset_index(drop=True)
+
+
+def readable_summary(summary: pd.DataFrame, errors=("err_grad_vx", "err_lap_vx", "err_grad_p"),
+                     extra=("lam_median",)) -> pd.DataFrame:
+    """One row per run for report.md: series, scene, status, t_fail and a few errors (and the
+    median lambda) at the scene's last common time, the last output time every ok run of the
+    scene reached (every run with data where none is ok). A run that stopped before it shows
+    its status and t_fail and no numbers."""
+    rows = []
+    for scene, g in summary.groupby("scene", dropna=False, sort=True):
+        have = g.dropna(subset=["t"])
+        ok = have[have["status"] == "ok"]
+        base = ok if len(ok) else have
+        t_common = base.groupby("run_dir")["t"].max().min() if len(base) else np.nan
+        for run_dir, r in g.groupby("run_dir", sort=False):
+            at = r[np.isclose(r["t"].astype(float), t_common)] if np.isfinite(t_common) else r[:0]
+            row = {"label": r["series"].iloc[0], "scene": scene, "status": r["status"].iloc[0],
+                   "t_fail": r["t_fail"].iloc[0], "t": t_common if len(at) else np.nan}
+            for c in (*errors, *extra):
+                row[c] = at[c].iloc[0] if len(at) and c in at else np.nan
+            rows.append(row)
+    return pd.DataFrame(rows)
 
 
 def err_table(summary: pd.DataFrame, error: str, times=PAPER_TIMES) -> pd.DataFrame:
@@ -32,30 +55,31 @@ def err_table(summary: pd.DataFrame, error: str, times=PAPER_TIMES) -> pd.DataFr
     s = summary.dropna(subset=["t"]) if len(summary) else summary
     if s.empty or error not in s:
         return pd.DataFrame()
-    piv = s.pivot_table(index=["scene", "label"], columns="t", values=error, aggfunc="first")
+    piv = s.pivot_table(index=["scene", "series"], columns="t", values=error, aggfunc="first")
     piv = piv.reindex(columns=[t for t in times if t in piv.columns])
-    status = summary.groupby(["scene", "label"])["status"].first()
-    tfail = summary.groupby(["scene", "label"])["t_fail"].first()
+    status = summary.groupby(["scene", "series"])["status"].first()
+    tfail = summary.groupby(["scene", "series"])["t_fail"].first()
     piv["status"] = status.reindex(piv.index)
     piv["t_fail"] = tfail.reindex(piv.index)
     return piv
 
 
 def cost(runs: pd.DataFrame) -> pd.DataFrame:
-    cols = ["label", "scene", "dx", "n_particles", "n_steps", "status", "wall_s", "wall_loop_s",
-            "wall_first_step_s", "wall_per_step_s", "us_per_particle_step"]
+    cols = ["series", "scene", "dx", "n_particles", "n_steps", "dt", "status", "wall_s",
+            "wall_loop_s", "wall_first_step_s", "wall_per_step_s", "wall_per_sim_s",
+            "us_per_particle_step"]
     cols += sorted(c for c in runs.columns if c.startswith("wall_") and c not in cols)
-    return runs[[c for c in cols if c in runs]].sort_values(["scene", "label"]).reset_index(drop=True)
+    return runs[[c for c in cols if c in runs]].sort_values(["scene", "series"]).reset_index(drop=True)
 
 
 def kinematic_table(summary: pd.DataFrame, times=KINEMATIC_TIMES) -> pd.DataFrame:
-    """formulation §9.1.6 layout: per regularizer, relative L2 errors of grad u from SPH(1) and
-    SPH(2), of lap u, and max kappa(M), at t = 0.2, 0.29, 0.4, 0.5."""
+    """The kinematic TGV table of docs/metrics.md: per regularizer, relative L2 errors of grad u
+    from SPH(1) and SPH(2), of lap u, and max kappa(M), at t = 0.2, 0.29, 0.4, 0.5."""
     s = summary[summary["scene"] == "taylor_green_kinematic"].dropna(subset=["t"])
     if s.empty:
         return pd.DataFrame()
     s = s[np.isin(np.round(s["t"], 6), np.round(times, 6))]
-    piv = s.pivot_table(index="label", columns="t",
+    piv = s.pivot_table(index="series", columns="t",
                         values=["err_grad1_vx", "err_grad_vx", "err_lap_vx", "cond_max"],
                         aggfunc="first")
     piv.columns = [f"{name}@t={t:g}" for name, t in piv.columns]

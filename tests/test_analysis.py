@@ -28,7 +28,7 @@ def sweep(tmp_path_factory):
                           "scene.dx=0.1", "scene.t_end=0.3", "output.diverge_threshold=0.02",
                           f"hydra.run.dir={root}/diverged"], capture_output=True, text=True,
                          cwd=root, timeout=600)
-    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.returncode in (0, 3), out.stderr[-2000:]  # 3: the run's status is diverged
     (root / "empty").mkdir()
     return root
 
@@ -56,7 +56,8 @@ def test_report_writes_every_table_and_figure(sweep):
         ref = own[np.isclose(own["t"], row["t"])]["err_grad_vx"].iloc[0]
         assert row["err_grad_vx"] == pytest.approx(ref, rel=1e-12)
     kin = pd.read_csv(out / "kinematic_table.csv", index_col=0)
-    assert {"none", "adaptive_paper", "fixed(lam=1e-04)"} <= set(kin.index)
+    # the diverged run is a second "none" of the scene: rows are told apart by their overrides
+    assert {"none", "adaptive_paper", "fixed(lam=1e-04)"} <= {s.split(" [")[0] for s in kin.index}
     assert "err_grad1_vx@t=0.2" in kin.columns and "cond_max@t=0.29" in kin.columns
     for key in ("fig1_taylor_green_kinematic", "fig2_taylor_green_kinematic",
                 "fig3_taylor_green_kinematic", "fig4_taylor_green_kinematic",

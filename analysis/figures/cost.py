@@ -3,19 +3,27 @@ against dx, log-log, with O(dx) and O(dx^2) guides)."""
 
 import numpy as np
 
-from analysis.style import colour, plt
-from analysis.tables import pareto_front
+from ..style import colour, line, plt, short_log_ticks
+from ..tables import pareto_front
+
+
+COST_LABELS = {"wall_per_step_s": "wall seconds per step",
+               "wall_per_sim_s": "wall seconds per simulated second (wall per step / dt)"}
 
 
 def accuracy_vs_cost(points, error: str, cost: str = "wall_per_step_s"):
-    """``points``: one row per run with ``label``, ``lam``, ``status``, ``cost`` and ``error``."""
+    """``points``: one row per run with ``label``, ``lam``, ``status``, ``cost`` and ``error``.
+    Returns the figure and the Pareto mask aligned with ``points`` (False where no cost)."""
     fig, ax = plt.subplots(figsize=(5.2, 3.8))
-    p = points.dropna(subset=[cost])
+    has = points[cost].notna().to_numpy()
+    p = points[has]
     front = pareto_front(p[cost], p[error])
+    name = "series" if "series" in p else "label"
     for (_, r), on in zip(p.iterrows(), front):
-        marker = "o" if r["status"] == "ok" else "x"
-        ax.loglog(r[cost], r[error] if np.isfinite(r[error]) else np.nan, marker, ms=9 if on else 6,
-                  mec="k" if on else None, color=colour(r["label"], r.get("lam")), label=r["label"])
+        ok = r["status"] == "ok"
+        ax.loglog(r[cost], r[error] if np.isfinite(r[error]) else np.nan, ls="none",
+                  marker=line(r["label"])["marker"] if ok else "x", ms=9 if on else 6,
+                  mec="k" if on else None, color=colour(r["label"], r.get("lam")), label=r[name])
     if "dx" in p and p["dx"].nunique() > 1:  # resolution is a cost knob too: label the points
         for _, r in p.iterrows():
             if np.isfinite(r[error]):
@@ -26,13 +34,17 @@ def accuracy_vs_cost(points, error: str, cost: str = "wall_per_step_s"):
     from matplotlib.ticker import NullFormatter
 
     ax.xaxis.set_minor_formatter(NullFormatter())  # minor log labels overlapped
-    ax.set_xlabel("wall seconds per step" if cost == "wall_per_step_s" else cost)
+    ax.set_xlabel(COST_LABELS.get(cost, cost))
     ax.set_ylabel(error)
+    short_log_ticks(ax.xaxis)
+    short_log_ticks(ax.yaxis)
     handles, labels = ax.get_legend_handles_labels()
     uniq = dict(zip(labels, handles))
     ax.legend(uniq.values(), uniq.keys(), fontsize=6, ncol=2)
     fig.tight_layout()
-    return fig, front
+    full = np.zeros(len(points), bool)
+    full[has] = front
+    return fig, full
 
 
 def convergence(df, x: str, errors: list[str], by: str = "label"):
@@ -40,7 +52,8 @@ def convergence(df, x: str, errors: list[str], by: str = "label"):
     for err, ls in zip(errors, ("-", "--", ":", "-.")):
         for key, g in df.dropna(subset=[err]).groupby(by):
             g = g.sort_values(x)
-            ax.loglog(g[x], g[err], ls, marker="o", color=colour(str(key)), label=f"{key}: {err}")
+            ax.loglog(g[x], g[err], ls, marker=line(str(key))["marker"], color=colour(str(key)),
+                      label=f"{key}: {err}")
     xs = np.sort(df[x].dropna().unique())
     if len(xs) >= 2:
         ref = df[errors[0]].dropna()
