@@ -1,19 +1,47 @@
-"""``python -m taichi_sph2 [overrides]``: the Hydra entry point.
+"""``python -m taichi_sph2 [overrides]`` (or ``taichi-sph2``): the Hydra entry point.
 
 Default: the paper's experiment, the dynamic ISPH Taylor-Green vortex with the unregularized
-full inverse (formulation.md §9.1). Examples::
+full inverse (docs/metrics.md). Examples::
 
     python -m taichi_sph2 regularizer=adaptive                      # the automatic rule (kalman)
     python -m taichi_sph2 regularizer=adaptive regularizer.rule=paper  # seed eq. (9)
     python -m taichi_sph2 -m regularizer=none,fixed,adaptive_paper,kalman
     python -m taichi_sph2 -m regularizer=fixed regularizer.lam=1e-6,1e-4,1e-2
+
+Exit codes of a single run (its status in result.json)::
+
+    0    ok
+    1    failed       (an error during the run, e.g. a full disk; the reason is in result.json)
+    2    invalid      (a bad config, or a run directory that already holds a run: one
+                      ``error: ...`` line on stderr, nothing written)
+    3    diverged
+    130  interrupted  (SIGINT / SIGTERM; everything written so far is kept)
+
+A sweep (``-m``) runs every job whatever the others do, prints a summary (the count per status
+and each run that is not ok) and exits 0 only if every run is ok, 130 if one was interrupted
+(the jobs after it are skipped), else 1. Hydra's own composition errors (an unknown group
+option, a wrong type) print Hydra's short message and exit 2 as well. The last log
+line of a run gives its status, the simulated time reached, the reason, the final errors and
+the wall time. On a terminal a single run shows its progress on stderr.
 """
 
+import logging
+import math
+import os
+import sys
+import time
 from pathlib import Path
 
 import hydra
 from hydra.core.hydra_config import HydraConfig
+from hydra.types import RunMode
 from omegaconf import DictConfig
+
+from taichi_sph2.callbacks import EXIT_CODES, SWEEP, summary
+from taichi_sph2.callbacks import JOBS as _JOBS
+
+_T0 = time.time()  # files of a rejected run newer than this were written by this process
+_MODE: dict = {"multirun": False, "started": False}
 
 
 def _config_dir() -> str:
@@ -24,7 +52,7 @@ def _config_dir() -> str:
     raise FileNotFoundError("taichi_sph2 configuration directory (conf/) not found")
 
 
-from taichi_sph2.config.schema import register
+from taichi_sph2.config.schema import register  # noqa: E402
 
 register()
 
@@ -33,28 +61,85 @@ register()
 def main(cfg: DictConfig) -> float:
     from taichi_sph2.config.build import build_run
 
-    out = Path(HydraConfig.get().runtime.output_dir)
+    hc = HydraConfig.get()
+    out = Path(os.path.abspath(hc.runtime.output_dir))
+    multirun = hc.mode == RunMode.MULTIRUN
+    _MODE.update(multirun=multirun, started=True)
+    own = _hydra_files(out, hc.output_subdir)  # before anything else is written
+    if any(j["status"] == "interrupted" for j in _JOBS):
+        _discard(out, own)
+        _JOBS.append({"status": "skipped", "dir": str(out),
+                      "line": f"skipped: {out}: an earlier job was interrupted"})
+        return math.nan
+    key = f"hydra.sweep.dir/{hc.sweep.subdir}" if multirun else "hydra.run.dir"
     try:
-        job = build_run(cfg, out)
-    except ValueError:
-        _discard(out)  # an invalid config leaves no run directory behind
+        job = build_run(cfg, out, dir_key=key)
+    except ValueError as exc:
+        _discard(out, own)  # an invalid config leaves nothing behind that was not there before
+        msg = " ".join(str(exc).split())
+        label = f"job {hc.job.num} ({' '.join(hc.overrides.task)}): " if multirun else ""
+        sys.stderr.write(f"error: {label}{msg}\n")
+        _JOBS.append({"status": "invalid", "dir": str(out), "line": f"invalid: {out}: {msg}"})
+        return math.nan
+    job.progress = not multirun and sys.stderr.isatty()
+    val = job.execute()
+    _JOBS.append({"status": job.status, "dir": str(out), "line": job.line})
+    return val
+
+
+def _hydra_files(out: Path, subdir) -> list[Path]:
+    """The files Hydra wrote for this job: its ``.hydra/*.yaml`` and the job log, if new (the
+    log only if still empty: Hydra appends to a log that was already there)."""
+    new = []
+    if subdir:
+        new += [p for p in (out / subdir).glob("*.yaml") if p.stat().st_mtime >= _T0]
+    for h in logging.getLogger().handlers:
+        p = Path(os.path.abspath(getattr(h, "baseFilename", "") or "/"))
+        if p.parent == Path(os.path.abspath(out)) and p.is_file() and p.stat().st_size == 0 and p.stat().st_mtime >= _T0:
+            new.append(p)
+    return new
+
+
+def _discard(out: Path, own: list[Path]) -> None:
+    """Remove what Hydra wrote for a rejected job, then its directories if they are empty;
+    nothing that was there before is touched."""
+    root = logging.getLogger()
+    for h in list(root.handlers):
+        if Path(os.path.abspath(getattr(h, "baseFilename", "") or "/")) in own:
+            root.removeHandler(h)
+            h.close()
+    for p in own:
+        p.unlink(missing_ok=True)
+    for d in sorted({p.parent for p in own} | {out}, key=lambda d: -len(d.parts)):
+        try:
+            d.rmdir()  # only if empty: .hydra/ first, then the run directory
+        except OSError:
+            pass
+
+
+def _run() -> int:
+    _JOBS.clear()
+    SWEEP["code"] = None
+    try:
+        main()
+    except SystemExit as exc:  # Hydra exits 1 on a composition error (before any job)
+        if exc.code == 1 and not _MODE["started"]:
+            return EXIT_CODES["invalid"]
         raise
-    return job.execute()
-
-
-def _discard(out: Path) -> None:
-    """Remove a run directory that holds only Hydra's own files (.hydra/, the job log)."""
-    import shutil
-
-    if out.is_dir() and all(p.name in (".hydra", "__main__.log", "main.log") or
-                            p.suffix == ".log" for p in out.iterdir()):
-        shutil.rmtree(out, ignore_errors=True)
+    except KeyboardInterrupt:
+        sys.stderr.write("interrupted\n")
+        return EXIT_CODES["interrupted"]
+    if not _JOBS:  # --help, --cfg, or jobs run in other processes (summed up by RunDirGuard)
+        return SWEEP["code"] or 0
+    if _MODE["multirun"]:
+        return summary(_JOBS)
+    return EXIT_CODES.get(_JOBS[-1]["status"], 1)
 
 
 def cli() -> None:
-    """Console script ``taichi-sph2``."""
-    main()
+    """Console script ``taichi-sph2``: exits with the codes above."""
+    sys.exit(_run())
 
 
 if __name__ == "__main__":
-    main()
+    cli()

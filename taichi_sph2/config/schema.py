@@ -1,6 +1,7 @@
 """Structured-config schemas (Hydra ConfigStore) for every group, so a wrong type, an unknown
-key or a misspelt option fails at composition, before ``ti.init`` (taichi-hydra-notes §2.1).
-Ranges and allowed values are checked in :mod:`taichi_sph2.config.build`, also before any work.
+key or a misspelt option fails at composition, before ``ti.init`` (docs/index.md §2).
+Ranges and allowed values are checked in :mod:`taichi_sph2.config.build`, also before any work,
+and so are keys added with ``+`` (``+scene.tend=1``): every group's keys must be fields below.
 """
 
 from dataclasses import dataclass

@@ -1,44 +1,109 @@
-"""Writes a run directory: ``metrics.csv`` (one row per sample, flushed as it comes),
+"""Writes a run directory: ``metrics.csv`` (one row per sample, appended as it comes),
 ``snapshots/t_<time>.npz`` at the output times, ``pipeline.json`` at start and
-``result.json`` at the end. An interrupted or diverged run keeps everything written so far."""
+``result.json`` at the end. An interrupted or diverged run keeps everything written so far.
+
+Safe on a full disk: ``result.json``, ``pipeline.json`` and snapshots are written atomically
+(a temporary file in the same directory, then ``os.replace``), so each is complete or absent;
+a metrics row is one ``write`` and is truncated away if it fails part-way. The ``OSError``
+(e.g. ``ENOSPC``) propagates: the job records it as the failure reason. A hidden reserve file
+(:data:`RESERVE` bytes) held during the run is freed to let ``result.json`` fit on a full disk."""
 
 import csv
+import io
 import json
 import logging
+import os
 import subprocess
+import uuid
 from pathlib import Path
 
 import numpy as np
 
 log = logging.getLogger("taichi_sph2")
 
+RESERVE = 16384  # bytes kept free for result.json until the run ends
+
+
+def _write(fd: int, data) -> int:
+    """The one low-level write of the writer (tests patch it to simulate a full disk)."""
+    return os.write(fd, data)
+
+
+def _write_all(fd: int, data: bytes) -> None:
+    view = memoryview(data)
+    while view:
+        view = view[_write(fd, view):]
+
+
+def atomic_write(path: Path, data: bytes) -> None:
+    """``path`` holds ``data`` completely or keeps what it held; no temporary file is left."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp")
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+    try:
+        try:
+            _write_all(fd, data)
+        finally:
+            os.close(fd)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
 
 class RunWriter:
     def __init__(self, run_dir: Path):
         self.dir = Path(run_dir)
         self.dir.mkdir(parents=True, exist_ok=True)
-        self._fh = None
-        self._writer = None
+        self._fd = None
+        self._fields = None
+        self._size = 0
         self.rows = 0
+        self._reserve = self.dir / ".result.json.reserve"
+        try:
+            atomic_write(self._reserve, bytes(RESERVE))
+        except OSError:  # already full: result.json may not fit
+            pass
 
     def row(self, row: dict) -> None:
-        if self._writer is None:
-            self._fh = open(self.dir / "metrics.csv", "w", newline="")
-            self._writer = csv.DictWriter(self._fh, fieldnames=list(row), extrasaction="ignore")
-            self._writer.writeheader()
-        self._writer.writerow(row)
-        self._fh.flush()
+        """Append one row as a single write; a failed write leaves the file as it was."""
+        buf = io.StringIO()
+        first = self._fd is None
+        if first:
+            self._fields = list(row)
+        w = csv.DictWriter(buf, fieldnames=self._fields, extrasaction="ignore")
+        if first:
+            w.writeheader()
+        w.writerow(row)
+        data = buf.getvalue().encode()
+        path = self.dir / "metrics.csv"
+        if first:  # O_EXCL: never overwrite a metrics.csv that is already there
+            self._fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_APPEND, 0o666)
+        try:
+            _write_all(self._fd, data)
+        except OSError:
+            try:
+                os.ftruncate(self._fd, self._size)
+                if first:
+                    os.close(self._fd)
+                    self._fd = None
+                    path.unlink()  # only the header was being written: no empty file left
+            except OSError:
+                pass
+            raise
+        self._size += len(data)
         self.rows += 1
 
     def snapshot(self, t: float, arrays: dict) -> None:
         d = self.dir / "snapshots"
         d.mkdir(exist_ok=True)
-        np.savez_compressed(d / f"t_{t:.4f}.npz", t=t, **arrays)
+        buf = io.BytesIO()
+        np.savez_compressed(buf, t=t, **arrays)
+        atomic_write(d / f"t_{t:.4f}.npz", buf.getvalue())
 
     def log_start(self, info: dict) -> None:
         """The pipeline and the allocated fields, before the first step."""
-        with open(self.dir / "pipeline.json", "w") as fh:
-            json.dump(info, fh, indent=2, default=str)
+        atomic_write(self.dir / "pipeline.json", json.dumps(info, indent=2, default=str).encode())
         names = " -> ".join(e["name"] for e in info["pipeline"])
         log.info("pipeline: %s", names)
         state = info["regularizer_state"]
@@ -46,12 +111,22 @@ class RunWriter:
                  "; " + ", ".join(state) if state else "")
 
     def result(self, payload: dict) -> None:
-        with open(self.dir / "result.json", "w") as fh:
-            json.dump(payload, fh, indent=2, default=str)
+        """Write result.json; on a write error free the reserve and try once more."""
+        data = json.dumps(payload, indent=2, default=str).encode()
+        try:
+            atomic_write(self.dir / "result.json", data)
+        except OSError:
+            if not self._reserve.exists():
+                raise
+            self._reserve.unlink(missing_ok=True)
+            atomic_write(self.dir / "result.json", data)
+        finally:
+            self._reserve.unlink(missing_ok=True)
 
     def close(self) -> None:
-        if self._fh:
-            self._fh.close()
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
 
 
 def git_commit() -> str:

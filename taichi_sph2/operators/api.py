@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from taichi_sph2 import runtime
+from taichi_sph2.operators.limits import check_support
 from taichi_sph2.operators.monomials import n_unknowns, x_to_hessian
 from taichi_sph2.operators.service import (
     DEFAULT_CAPACITY,
@@ -32,7 +33,7 @@ class OperatorResult:
     ``gradient1`` (N, d[, K]) = <grad>(1); ``gradient2`` = <grad>(2); ``hessian`` (N, d, d[, K]);
     ``laplacian`` (N[, K]) = c . x (full inverse / regularized); ``laplacian_ni`` (trace of y,
     the "no inverse" baseline) and ``laplacian_sum`` (classical kernel-sum Laplacian);
-    ``x`` (N, n[, K]) the raw unknowns and ``y`` the right-hand sides (3.2); ``cond`` (N,) kappa(M_i); ``sigma_min`` (N,);
+    ``x`` (N, n[, K]) the raw unknowns and ``y`` the right-hand sides (docs/operators.md §5.1); ``cond`` (N,) kappa(M_i); ``sigma_min`` (N,);
     ``lam`` (N,) the lambda used (data-driven regularizers choose one per field:
     ``lam_fields`` (N, K), and ``lam`` is the first field's); ``dH`` (N,) ``||M_i - H0||_F``; ``flags`` (N,) bit field
     (:mod:`taichi_sph2.operators.flags`); ``n_neighbors`` (N,); ``M`` (N, n, n).
@@ -117,7 +118,10 @@ def evaluate_operators(
     positions : (N, d) array, d = 2 or 3.
     values : (N,) or (N, K) array; K fields share one geometry.
     volumes : (N,) array of particle volumes ``V_j = m_j / rho_j`` (> 0).
-    h : smoothing length (support ``2h`` for the Wendland kernels).
+    h : smoothing length (support ``2h`` for the Wendland kernels). Rejected (``ValueError``,
+        before any work) if the lattice of spacing ``dx`` holds fewer than the ``d + d(d+1)/2``
+        SPH(2) unknowns inside the support (h/dx <= 0.707 for support 2h), or if the neighbour
+        lists or the lattice ``H0`` would not fit in memory (docs/operators.md §3.5).
     box : None (open space) or a per-axis sequence of periodic lengths (None entries: open axis).
         Positions outside ``[0, L)`` on a periodic axis are wrapped (documented handling).
     kernel : one of :data:`taichi_sph2.kernels.KERNELS`.
@@ -126,11 +130,12 @@ def evaluate_operators(
     neighbor_capacity : initial list capacity (default 64 in 2D, 192 in 3D); grown on overflow.
     dx : lattice spacing for the lattice operator ``H0`` (default ``mean(V)^(1/d)``).
     lam_A : ridge on the first-derivative matrix, ``L = (A^T A + lam_A I)^-1 A^T``
-        (formulation §6.5.4); 0 (default) is the exact inverse.
+        (docs/operators.md §4.2); 0 (default) is the exact inverse.
     state, particle_ids : for stateful regularizers (``kalman``): pass ``res.state`` of the
         previous call to continue the filter; with ``particle_ids`` (N,) the state follows the
         particles' identities through any reordering. ``res.state`` is the new state.
     """
+    from taichi_sph2.kernels import make_kernel
     from taichi_sph2.regularizers import make_regularizer
 
     x, v, V, h = _validate(positions, values, volumes, h)
@@ -144,12 +149,18 @@ def evaluate_operators(
     ids = np.arange(N) if particle_ids is None else np.asarray(particle_ids)
     if ids.shape != (N,) or len(np.unique(ids)) != N:
         raise ValueError(f"particle_ids must be {N} distinct labels")
-    runtime.ensure_initialized()
-    engine, cells = engine_for(dim, kernel)
     reg = make_regularizer(regularizer, dim, **dict(regularizer_options or {}))
     dx = float(np.mean(V) ** (1.0 / dim)) if dx is None else float(dx)
     if not (np.isfinite(dx) and dx > 0):
         raise ValueError(f"dx must be a positive finite number, got {dx!r}")
+    if neighbor_capacity is not None and int(neighbor_capacity) < 1:
+        raise ValueError(f"neighbor_capacity={neighbor_capacity} must be >= 1 or None")
+    # enough neighbours for the SPH(2) unknowns, and memory for them (docs/operators.md §3.5)
+    check_support(dim, make_kernel(kernel, dim).support_factor, h / dx, N,
+                  name=f"h={h:g} (dx={dx:g})", capacity=neighbor_capacity,
+                  lattice_h0=getattr(reg, "h0", "lattice") != "continuum")
+    runtime.ensure_initialized()
+    engine, cells = engine_for(dim, kernel)
     H0, H0inv = lattice_operator(reg, dim, kernel, h / dx)
     mean_prev, P_prev = _match_state(state, ids, N, K, dim) if reg.affine else (None, None)
     if reg.affine:

@@ -74,8 +74,9 @@ def build(spec: RunSpec):
 
 
 def run(spec: RunSpec, on_row=None, on_snapshot=None, should_stop=lambda: False,
-        on_start=None):
-    """Run to ``t_end``; ``on_row``/``on_snapshot`` receive rows and arrays as they appear."""
+        on_start=None, on_step=None):
+    """Run to ``t_end``; ``on_row``/``on_snapshot`` receive rows and arrays as they appear,
+    ``on_step(step, t)`` is called after every completed step (progress display)."""
     sc, state, pipeline, ctx = build(spec)
     dt, n_steps = ctx.dt, ctx.n_steps
     every = max(1, int(round(spec.metrics_every / dt))) if n_steps else 1
@@ -88,7 +89,7 @@ def run(spec: RunSpec, on_row=None, on_snapshot=None, should_stop=lambda: False,
         on_start(info)
     t_wall0 = time.perf_counter()
     status, extra = _loop(spec, sc, state, pipeline, ctx, n_steps, dt, every, out_steps,
-                          on_row, on_snapshot, should_stop, t_wall0)
+                          on_row, on_snapshot, should_stop, t_wall0, on_step)
     info.update(extra)
     info["regularizer_state"] = ctx.ops.allocated_state() if ctx.ops else []
     info["wall_per_effect_s"] = dict(pipeline.wall)
@@ -97,7 +98,7 @@ def run(spec: RunSpec, on_row=None, on_snapshot=None, should_stop=lambda: False,
 
 
 def _loop(spec, sc, state, pipeline, ctx, n_steps, dt, every, out_steps, on_row, on_snapshot,
-          should_stop, t_wall0):
+          should_stop, t_wall0, on_step=None):
     for step in range(n_steps + 1):
         t = step * dt
         ctx.t, ctx.step = t, step
@@ -119,6 +120,8 @@ def _loop(spec, sc, state, pipeline, ctx, n_steps, dt, every, out_steps, on_row,
         if ctx.step_perm is not None and x_n is not None:  # a reorder effect ran: follow it
             x_n = x_n[ctx.step_perm]
             u_n = None if u_n is None else u_n[ctx.step_perm]
+        if on_step:
+            on_step(step, t)
         if step == 0:
             first_step_s = time.perf_counter() - t_wall0
         if ctx.is_sample_step:

@@ -1,0 +1,146 @@
+"""Hydra callbacks (registered in conf/config.yaml under ``hydra.callbacks``) and the sweep
+summary shared with ``__main__``.
+
+* A reused directory is refused before Hydra writes anything into it: Hydra saves
+  ``.hydra/*.yaml`` (and ``multirun.yaml`` for a sweep) before the task runs, so the check in
+  ``build_run`` alone would come after an old run's files were overwritten.
+* Jobs run by a launcher in other processes (joblib, submitit) leave no record in this one:
+  the summary and exit code are rebuilt from their run directories' ``result.json``.
+
+Exit codes and statuses: docs/metrics.md (status rules).
+"""
+
+import json
+import os
+import sys
+from pathlib import Path
+
+from hydra.experimental.callback import Callback
+from omegaconf import DictConfig, OmegaConf
+
+EXIT_CODES = {"ok": 0, "failed": 1, "invalid": 2, "diverged": 3, "interrupted": 130}
+RUN_FILES = ("result.json", "metrics.csv", "pipeline.json")
+
+JOBS: list[dict] = []  # one record per job run in this process (status, dir, last line)
+SWEEP: dict = {"code": None}  # exit code of a sweep whose jobs ran in other processes
+
+
+def summary(jobs: list[dict]) -> int:
+    """Print a sweep's summary (the count per status, then each run that is not ok); return
+    the sweep's exit code: 130 if a run was interrupted, else 0 only if every run is ok."""
+    counts: dict = {}
+    for j in jobs:
+        counts[j["status"]] = counts.get(j["status"], 0) + 1
+    print(f"sweep: {len(jobs)} runs: " + ", ".join(f"{n} {s}" for s, n in sorted(counts.items())))
+    for j in jobs:
+        if j["status"] != "ok":
+            print(f"  {j['line']}")
+    if "interrupted" in counts:
+        return EXIT_CODES["interrupted"]
+    return 0 if set(counts) <= {"ok"} else 1
+
+
+def _holds(d: Path, subdir) -> str | None:
+    """The first file of an earlier run found in ``d`` (its own files only), or None."""
+    for name in (*RUN_FILES, *([subdir] if subdir else []), ".hydra"):
+        if (d / name).exists():
+            return name
+    return None
+
+
+def _refuse(msg: str) -> None:
+    sys.stderr.write(f"error: {msg}: choose a new directory\n")
+    raise SystemExit(EXIT_CODES["invalid"])
+
+
+def _expected_jobs(config: DictConfig) -> list[list[str]] | None:
+    """The task overrides of each job, in job-number order, as Hydra's basic sweeper splits
+    them (``hydra.sweeper.params`` then the command line); None for another sweeper."""
+    if not str(config.hydra.sweeper.get("_target_", "")).endswith(".BasicSweeper"):
+        return None
+    try:
+        from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+        from hydra.core.override_parser.overrides_parser import OverridesParser
+
+        params = [f"{k}={v}" for k, v in (config.hydra.sweeper.get("params") or {}).items()]
+        args = params + list(config.hydra.overrides.task)
+        batches = BasicSweeper.split_arguments(OverridesParser.create().parse_overrides(args), None)
+        return [list(job) for batch in batches for job in batch]
+    except Exception:  # an unsupported override: the summary then lists what ran
+        return None
+
+
+def _natural(p: Path):
+    return [(0, int(s), "") if s.isdigit() else (1, 0, s) for s in p.parts]
+
+
+def _record(d: Path) -> dict:
+    """A job's record rebuilt from its run directory: the same last line as in-process."""
+    from taichi_sph2.config.build import _last_line
+
+    try:
+        res = json.loads((d / "result.json").read_text())
+    except (OSError, ValueError) as exc:
+        return {"status": "failed", "dir": str(d), "line": f"failed: {d}: no readable "
+                f"result.json ({type(exc).__name__})"}
+    info = res.get("info", {})
+    try:
+        rows = max(len((d / "metrics.csv").read_text().splitlines()) - 1, 0)
+    except OSError:
+        rows = 0
+    line = _last_line(res["status"], info, info, res.get("summary", {}), res.get("wall_s", 0.0),
+                      d, rows)
+    return {"status": res["status"], "dir": str(d), "line": line}
+
+
+def sweep_records(config: DictConfig) -> list[dict]:
+    """One record per job of the sweep in ``hydra.sweep.dir``; a job with no run directory
+    (its config was invalid: its ``error:`` line is on stderr) counts as invalid."""
+    sweep = Path(os.path.abspath(str(config.hydra.sweep.dir)))
+    sub = config.hydra.output_subdir
+    dirs = {p.parent for p in sweep.rglob("result.json")}
+    if sub:
+        dirs |= {p.parent.parent for p in sweep.rglob(f"{sub}/overrides.yaml")}
+    dirs.discard(sweep)
+    jobs = _expected_jobs(config)
+    index = {tuple(j): i for i, j in enumerate(jobs or [])}
+    records, seen = [], set()
+    for d in sorted(dirs, key=_natural):
+        f = d / sub / "overrides.yaml" if sub else None
+        i = index.get(tuple(OmegaConf.load(f)), len(index)) if f and f.exists() else len(index)
+        seen.add(i)
+        records.append((i, _record(d)))
+    if jobs is not None:
+        n_left = len(jobs) - len(records)  # without .hydra/ the jobs cannot be told apart
+        for i, j in enumerate(jobs):
+            if (i not in seen) if sub else (i < n_left):
+                label = f"job {i} ({' '.join(j)})" if sub else "a job"
+                records.append((i, {"status": "invalid", "dir": "", "line": f"invalid: {label}: "
+                                    "no run directory (see its error: line above)"}))
+    return [r for _, r in sorted(records, key=lambda x: x[0])]
+
+
+class RunDirGuard(Callback):
+    """Refuse a directory that holds a run before Hydra writes into it (exit 2), and give a
+    sweep run by an out-of-process launcher its summary and exit code."""
+
+    def on_run_start(self, config: DictConfig, **kwargs) -> None:
+        d = Path(str(config.hydra.run.dir))
+        name = _holds(d, config.hydra.output_subdir)
+        if name:
+            _refuse(f"hydra.run.dir={d} already holds a run ({name})")
+
+    def on_multirun_start(self, config: DictConfig, **kwargs) -> None:
+        d = Path(str(config.hydra.sweep.dir))
+        if (d / "multirun.yaml").exists():
+            _refuse(f"hydra.sweep.dir={d} already holds a sweep (multirun.yaml)")
+        sub = config.hydra.output_subdir
+        for p in sorted([d, *(q for q in d.rglob("*") if q.is_dir())], key=_natural):
+            name = _holds(p, sub)
+            if name:
+                _refuse(f"hydra.sweep.dir={d} already holds a run ({p / name})")
+
+    def on_multirun_end(self, config: DictConfig, **kwargs) -> None:
+        if JOBS:  # the jobs ran in this process: __main__ prints the summary
+            return
+        SWEEP["code"] = summary(sweep_records(config))

@@ -1,0 +1,276 @@
+"""Run outputs are safe: a rejected run deletes nothing that was there before, a full disk
+leaves complete (or no) files and a result naming the failure, exit codes follow the status,
+the last line tells status, time reached, errors and wall time, and long runs show progress."""
+
+import errno
+import io
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from helpers import compose_cfg
+from taichi_sph2.config.build import build_run
+from taichi_sph2.io import writer as writer_mod
+
+TINY = ["debug=tiny"]
+
+
+def _cli(args, cwd):
+    env = {**os.environ, "TI_SKIP_VERSION_CHECK": "ON", "ENABLE_TAICHI_HEADER_PRINT": "0"}
+    return subprocess.run([sys.executable, "-m", "taichi_sph2", *args], cwd=cwd, env=env,
+                          capture_output=True, text=True, timeout=600)
+
+
+def _last_line(out):
+    return [ln for ln in (out.stdout + out.stderr).splitlines() if ln.strip()][-1]
+
+
+# -- data loss (issue #14 item 2) ----------------------------------------------------------
+
+def test_rejected_run_keeps_an_existing_directory_and_its_files(tmp_path):
+    run_dir = tmp_path / "L"
+    run_dir.mkdir()
+    (run_dir / "important.log").write_text("x\n")
+    out = _cli(["scene.dx=0", *TINY, f"hydra.run.dir={run_dir}"], cwd=tmp_path)
+    assert (run_dir / "important.log").read_text() == "x\n"
+    assert sorted(p.name for p in run_dir.iterdir()) == ["important.log"]  # Hydra's files gone
+    assert out.returncode == 2, out.stderr[-2000:]
+
+
+# -- full disk (item 3) --------------------------------------------------------------------
+
+def _job(out_dir, overrides=TINY):
+    job = build_run(compose_cfg(overrides), Path(out_dir))
+    job.execute()
+    return job
+
+
+def _used(d: Path) -> int:
+    return sum(p.stat().st_size for p in d.rglob("*") if p.is_file())
+
+
+def _full_disk(monkeypatch, run_dir: Path, limit: int):
+    """The writer's disk holds ``limit`` bytes under ``run_dir``: a write past it writes what
+    fits (a partial write), the next one fails with ENOSPC; truncation and unlinking free space."""
+    real = os.write
+
+    def write(fd, data):
+        free = limit - _used(run_dir)
+        if free <= 0:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return real(fd, bytes(data[:free]))
+
+    monkeypatch.setattr(writer_mod, "_write", write)
+
+
+def _check_run_dir(d: Path, ref: Path):
+    res = json.loads((d / "result.json").read_text())  # complete JSON
+    assert res["status"] == "failed"
+    assert "No space left on device" in res["info"]["reason"]
+    assert not list(d.rglob(".*.tmp"))  # no temporary file left behind
+    ref_snap = {p.name: np.load(p) for p in (ref / "snapshots").glob("*.npz")}
+    for p in (d / "snapshots").glob("*.npz"):  # each snapshot complete or absent
+        with np.load(p) as z:
+            assert sorted(z.files) == sorted(ref_snap[p.name].files)
+            np.testing.assert_array_equal(z["x"], ref_snap[p.name]["x"])
+    text = (d / "metrics.csv").read_text() if (d / "metrics.csv").exists() else ""
+    assert text.endswith("\n") or text == ""  # no half-written row
+    if text:
+        m, m_ref = pd.read_csv(d / "metrics.csv"), pd.read_csv(ref / "metrics.csv")
+        assert 1 <= len(m) < len(m_ref)
+        pd.testing.assert_frame_equal(m[["t", "step", "err_grad_vx"]],
+                                      m_ref[["t", "step", "err_grad_vx"]].iloc[:len(m)])
+
+
+def test_full_disk_keeps_rows_complete_files_and_the_reason(tmp_path, monkeypatch):
+    ref = tmp_path / "ref"
+    _job(ref)
+    lines = (ref / "metrics.csv").read_bytes().splitlines(keepends=True)
+    base = (ref / "pipeline.json").stat().st_size
+    snap = min(p.stat().st_size for p in (ref / "snapshots").glob("*.npz"))
+    R = writer_mod.RESERVE  # held during the run, freed for result.json
+    cases = {  # the disk fills in the middle of a metrics row / of a snapshot; or so early
+        # that no reserve fits and only a short result.json does
+        "row": R + base + sum(map(len, lines[:3])) + len(lines[3]) // 2,
+        "snapshot": R + base + sum(map(len, lines[:4])) + snap // 2,
+        "no_reserve": base + len(lines[0]) + len(lines[1]) // 2,
+    }
+    for name, limit in cases.items():
+        d = tmp_path / name
+        d.mkdir()
+        _full_disk(monkeypatch, d, limit)
+        job = _job(d)
+        monkeypatch.undo()
+        assert job.status == "failed", name
+        _check_run_dir(d, ref)
+
+
+def _mount_tmpfs(path: Path, size: str) -> bool:
+    if os.geteuid() != 0:
+        return False
+    path.mkdir()
+    return subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(path)],
+                          capture_output=True).returncode == 0
+
+
+def test_full_tmpfs_leaves_a_readable_result(tmp_path):
+    """The reviewer's reproduction on a real full file system (root only)."""
+    disk = tmp_path / "disk"
+    if not _mount_tmpfs(disk, "40k"):
+        pytest.skip("needs root and tmpfs")
+    try:
+        ref = tmp_path / "ref"
+        _job(ref)
+        _job(disk / "run")
+        _check_run_dir(disk / "run", ref)
+    finally:
+        subprocess.run(["umount", str(disk)], check=True)
+
+
+def test_metrics_row_that_fails_is_truncated_away(tmp_path, monkeypatch):
+    w = writer_mod.RunWriter(tmp_path)
+    w.row({"t": 0.0, "e": 1.0})
+    before = (tmp_path / "metrics.csv").read_bytes()
+
+    def write(fd, data):  # half the row reaches the disk, then the disk is full
+        os.write(fd, bytes(data[: len(data) // 2]))
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr(writer_mod, "_write", write)
+    with pytest.raises(OSError):
+        w.row({"t": 0.1, "e": 2.0})
+    monkeypatch.undo()
+    assert (tmp_path / "metrics.csv").read_bytes() == before
+    w.row({"t": 0.2, "e": 3.0})
+    w.close()
+    assert list(pd.read_csv(tmp_path / "metrics.csv")["t"]) == [0.0, 0.2]
+
+
+# -- exit codes and the last line (item 6) ---------------------------------------------------
+
+def test_ok_run_exits_0_and_its_last_line_tells_time_errors_and_wall(tmp_path):
+    out = _cli([*TINY, f"hydra.run.dir={tmp_path}/ok"], cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-2000:]
+    last = _last_line(out)
+    assert "ok at t=0.005 of 0.005" in last and "err_grad_vx=" in last
+    assert "err_lap_vx=" in last and " s;" in last and "wall" in last
+
+
+def test_diverged_run_exits_3_and_its_last_line_gives_t_fail_and_reason(tmp_path):
+    out = _cli([*TINY, "output.diverge_threshold=1e-30", f"hydra.run.dir={tmp_path}/dv"],
+               cwd=tmp_path)
+    assert out.returncode == 3, out.stderr[-2000:]
+    last = _last_line(out)
+    assert "diverged at t=0 of 0.005" in last and "above 1e-30" in last and "wall" in last
+    res = json.loads((tmp_path / "dv" / "result.json").read_text())
+    assert res["status"] == "diverged"
+
+
+@pytest.mark.slow
+def test_sweep_runs_every_job_prints_a_summary_and_exits_1(tmp_path):
+    out = _cli(["-m", *TINY, "scene=static_disorder", "scene.n=12", "kernel.h_over_dx=0.5,1.2",
+                f"hydra.sweep.dir={tmp_path}/sw"], cwd=tmp_path)
+    assert out.returncode == 1, out.stderr[-2000:]
+    assert "sweep: 2 runs: 1 invalid, 1 ok" in out.stdout
+    assert "invalid: " in out.stdout and "kernel.h_over_dx" in out.stdout
+    assert json.loads((tmp_path / "sw" / "1" / "result.json").read_text())["status"] == "ok"
+    assert not (tmp_path / "sw" / "0").exists()
+
+
+@pytest.mark.slow
+def test_interrupted_run_exits_130_and_keeps_its_rows(tmp_path):
+    import signal
+    import time
+
+    env = {**os.environ, "TI_SKIP_VERSION_CHECK": "ON", "ENABLE_TAICHI_HEADER_PRINT": "0"}
+    d = tmp_path / "int"
+    p = subprocess.Popen([sys.executable, "-m", "taichi_sph2", "scene.t_end=1",
+                          f"hydra.run.dir={d}"], cwd=tmp_path, env=env, text=True,
+                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    t0 = time.time()
+    while not ((d / "metrics.csv").exists() and len((d / "metrics.csv").read_text().splitlines()) > 2):
+        assert p.poll() is None and time.time() - t0 < 300
+        time.sleep(0.2)
+    p.send_signal(signal.SIGINT)
+    out, _ = p.communicate(timeout=300)
+    assert p.returncode == 130, out[-2000:]
+    assert json.loads((d / "result.json").read_text())["status"] == "interrupted"
+    assert "interrupted at t=" in out.strip().splitlines()[-1]
+
+
+def test_run_refuses_a_directory_that_holds_a_run(tmp_path):
+    (tmp_path / "result.json").write_text("{}")
+    with pytest.raises(ValueError, match="already holds a run"):
+        build_run(compose_cfg(TINY), tmp_path)
+    assert (tmp_path / "result.json").read_text() == "{}"
+
+
+# -- progress (item 7) -----------------------------------------------------------------------
+
+def test_progress_shows_time_rate_error_and_eta_only_when_enabled():
+    from rich.console import Console
+
+    from taichi_sph2.io.progress import RunProgress
+
+    for enabled in (True, False):
+        buf = io.StringIO()
+        bar = RunProgress(enabled, console=Console(file=buf, force_terminal=True, width=150))
+        bar.start({"n_steps": 10, "dt": 0.1})
+        bar.row({"t": 0.0, "err_grad_vx": 0.0123})
+        bar.step(4, 0.4)
+        bar.close()
+        text = buf.getvalue()
+        if enabled:
+            assert "t = 0.4 / 1" in text and "steps/s" in text
+            assert "err_grad_vx=0.0123" in text and "ETA" in text
+        else:
+            assert text == ""
+
+
+# -- reused run directories and out-of-process sweeps (Hydra callbacks) ------------------------
+
+def test_reused_run_dir_keeps_its_hydra_files_and_exits_2(tmp_path):
+    d = tmp_path / "old"
+    assert _cli([*TINY, f"hydra.run.dir={d}"], cwd=tmp_path).returncode == 0
+    before = {p.name: p.read_bytes() for p in (d / ".hydra").iterdir()}
+    out = _cli([*TINY, "scene.t_end=0.003", f"hydra.run.dir={d}"], cwd=tmp_path)
+    assert out.returncode == 2, out.stderr[-2000:]
+    assert out.stderr.strip().splitlines()[-1].startswith("error: hydra.run.dir=")
+    assert {p.name: p.read_bytes() for p in (d / ".hydra").iterdir()} == before
+
+
+@pytest.mark.parametrize("old_sweep", [True, False])
+def test_reused_sweep_dir_keeps_its_files_and_exits_2(tmp_path, old_sweep):
+    d = tmp_path / "sw"
+    (d / "0" / ".hydra").mkdir(parents=True)
+    (d / "0" / ".hydra" / "config.yaml").write_text("old: 1\n")
+    (d / "0" / "result.json").write_text("{}")
+    if old_sweep:
+        (d / "multirun.yaml").write_text("old\n")
+    out = _cli(["-m", *TINY, "output.diverge_threshold=1e3,1e-30", f"hydra.sweep.dir={d}"],
+               cwd=tmp_path)
+    assert out.returncode == 2, out.stderr[-2000:]
+    assert "error: hydra.sweep.dir=" in out.stderr
+    assert sorted(p.name for p in d.iterdir()) == (["0", "multirun.yaml"] if old_sweep else ["0"])
+    assert not old_sweep or (d / "multirun.yaml").read_text() == "old\n"
+    assert sorted(p.name for p in (d / "0").rglob("*")) == [".hydra", "config.yaml", "result.json"]
+    assert (d / "0" / ".hydra" / "config.yaml").read_text() == "old: 1\n"
+
+
+def test_joblib_sweep_prints_the_summary_and_exits_1(tmp_path):
+    d = tmp_path / "jl"
+    out = _cli(["-m", *TINY, "launcher=joblib", "output.diverge_threshold=1e3,1e-30",
+                "scene.dx=0.125,0", f"hydra.sweep.dir={d}"], cwd=tmp_path)
+    assert out.returncode == 1, out.stderr[-2000:]
+    lines = out.stdout.splitlines()
+    assert "sweep: 4 runs: 1 diverged, 2 invalid, 1 ok" in lines, out.stdout
+    assert sum(ln.startswith("  diverged at t=0 of 0.005") for ln in lines) == 1
+    assert sum(ln.startswith("  invalid: job ") and "scene.dx=0)" in ln for ln in lines) == 2
+    assert out.stdout.count("sweep: ") == 1 and "  ok at" not in out.stdout
+    assert json.loads((d / "2" / "result.json").read_text())["status"] == "diverged"
