@@ -2,6 +2,7 @@
 # effects, regularizer/, kernel/, time/, output/, runtime/, neighbors/); experiment/, sweep/
 # and debug/ are optional overlays.
 defaults:
+  - _self_        # first: an experiment's own `study:` (and any group) overrides the values below
   - scene: taylor_green
   - regularizer: none
   - kernel: wendland_c2
@@ -13,17 +14,21 @@ defaults:
   - sweep: null
   - debug: null
   - launcher: null
-  - _self_
+  - override hydra/help: taichi_sph2
 
 study: ${scene.name}
 
 hydra:
+  callbacks:
+    run_dir_guard:   # refuse a reused run/sweep dir; summary of out-of-process sweeps
+      _target_: taichi_sph2.callbacks.RunDirGuard
   run:
     dir: runs/${study}/${now:%Y-%m-%d_%H-%M-%S}
   sweep:
     dir: runs/${study}/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${hydra.job.num}
   job:
+    name: taichi_sph2   # log file and SLURM job name
     env_set:
       TI_SKIP_VERSION_CHECK: "ON"
       ENABLE_TAICHI_HEADER_PRINT: "0"

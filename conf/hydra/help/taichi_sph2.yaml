@@ -1,0 +1,52 @@
+# `python -m taichi_sph2 --help`: what the program does, its groups and examples. The option
+# lists are checked against conf/ by tests/test_packaging.py (a new option must be listed here).
+app_name: taichi_sph2
+header: |
+  taichi_sph2: higher-order SPH (SPH(2)) with regularized moment-matrix inverses.
+
+  Runs one scene (by default the paper's dynamic Taylor-Green vortex: periodic [-1,1]^2,
+  U = 1 m/s, nu = 1e-3 m^2/s, dx = 0.05 m, no shifting, unregularized full inverse) and writes
+  runs/<scene>/<timestamp>/ with metrics.csv, snapshots/, pipeline.json and result.json.
+  Report on run directories with `taichi-sph2-report DIR` (or `python -m analysis report DIR`
+  from a checkout).
+  Exit code: 0 ok, 1 failed, 2 invalid config or reused run dir, 3 diverged, 130 interrupted;
+  a sweep (-m): 0 if every run is ok, 130 if one was interrupted, else 1 (after a summary).
+footer: |
+  Examples:
+    python -m taichi_sph2                                    # the paper's experiment
+    python -m taichi_sph2 regularizer=adaptive               # the automatic regularizer
+    python -m taichi_sph2 -m regularizer=none,fixed,adaptive_paper,adaptive
+    python -m taichi_sph2 -m regularizer=fixed regularizer.lam=1e-6,1e-4,1e-2
+    python -m taichi_sph2 experiment=paper_tgv               # the paper's comparison (sweep)
+    python -m taichi_sph2 scene=static_disorder scene.eps=0.5 debug=tiny
+    python -m taichi_sph2 --cfg job                          # print the composed config
+
+  Documentation: docs/ in the source tree (docs/index.md). Hydra's own flags: --hydra-help.
+template: |
+  ${hydra.help.header}
+  == Groups (group=option) ==
+    scene        what is simulated and which effects run:
+                 taylor_green (default), taylor_green_kinematic, taylor_green_shifted,
+                 static_disorder
+    regularizer  the moment-matrix inverse:
+                 none (default), fixed, fixed_lam1e-1 ... fixed_lam1e-6, adaptive,
+                 adaptive_paper, adaptive_operator_prior, kalman, kalman_ungated, tsvd,
+                 det_blend, evidence, evidence_pooled, gcv, conditioning,
+                 conditioning_tau0.25, hybrid
+    kernel       smoothing kernel and h/dx: wendland_c2 (default), wendland_c4,
+                 cubic_spline, quintic_spline
+    time         time step: fixed (default, dt = 1e-3 s), cfl
+    output       metrics cadence, output times, snapshots: default
+    runtime      Taichi backend: cpu (default, f64), cuda
+    neighbors    neighbour search: cell_list (default)
+    experiment   named studies (sweeps): paper_tgv, paper_tgv_kinematic, oracle_kinematic,
+                 oracle_holdout, oracle_static
+    sweep        ready-made sweeps: lambda, regularizers, resolution
+    debug        small fast runs: tiny
+    launcher     where sweeps run: joblib, submitit_local, slurm, ray
+
+  == Settings (key=value) ==
+  Any key of the composed config below can be overridden, e.g. scene.dx=0.025.
+
+  $CONFIG
+  ${hydra.help.footer}
