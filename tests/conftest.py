@@ -1,3 +1,8 @@
+"""Session fixtures. The default run (``python -m pytest``) excludes ``@pytest.mark.slow``;
+``python -m pytest -m slow`` runs the long validations. A cold-cache measurement:
+``TI_OFFLINE_CACHE_FILE_PATH=$(mktemp -d) python -m pytest --durations=40`` (Taichi reads the
+variable in this process and in every subprocess a test starts)."""
+
 import os
 
 import numpy as np

@@ -2,6 +2,7 @@
 
 import json
 from pathlib import Path
+from unittest import mock
 
 import pandas as pd
 from hydra import compose, initialize_config_dir
@@ -9,20 +10,32 @@ from hydra import compose, initialize_config_dir
 CONF = str(Path(__file__).resolve().parents[1] / "conf")
 
 
-def compose_cfg(overrides=()):
+def compose_cfg(overrides=(), hydra=False):
+    """The composed config; ``hydra=True`` keeps the ``hydra`` node (launcher, sweeper)."""
     from taichi_sph2.config.schema import register
 
     register()
     with initialize_config_dir(version_base="1.3", config_dir=CONF):
-        return compose("config", overrides=list(overrides))
+        return compose("config", overrides=list(overrides), return_hydra_config=hydra)
 
 
 def run_job(tmp_path, overrides=()):
+    """Build and execute one job in this process. Where the job's runtime settings equal the
+    active ones (the session's CPU/f64 runtime), Taichi is not re-initialised: a re-init drops
+    every compiled kernel and costs ~0.6 s per job. Jobs run through the CLI (subprocess tests)
+    keep the real ``ti.init``."""
+    from taichi_sph2 import runtime
     from taichi_sph2.config.build import build_run
 
     cfg = compose_cfg(overrides)
     out = Path(tmp_path)
-    build_run(cfg, out).execute()
+    job = build_run(cfg, out)
+    active = runtime._state["config"]
+    if active is not None and job.runtime_cfg == active:
+        with mock.patch.object(runtime, "init", lambda *a, **k: active):
+            job.execute()
+    else:
+        job.execute()
     result = json.loads((out / "result.json").read_text())
     metrics = pd.read_csv(out / "metrics.csv") if (out / "metrics.csv").exists() else None
     return result, metrics

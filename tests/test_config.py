@@ -8,9 +8,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
+from omegaconf import OmegaConf
 
 from helpers import CONF, compose_cfg, run_job
+from tolerances import TINY_ERR_MAX, TINY_RATIO
 from taichi_sph2.config.build import build_spec
 
 ROOT = Path(CONF).parent
@@ -20,36 +23,145 @@ def _options(group):
     return sorted(p.stem for p in (Path(CONF) / group).glob("*.yaml"))
 
 
+def _expect(expected, got, where):
+    """Every value the option file sets (interpolations aside) arrives unchanged in the spec."""
+    if isinstance(expected, dict):
+        for k, v in expected.items():
+            assert isinstance(got, dict) and k in got, f"{where}.{k} missing from the spec"
+            _expect(v, got[k], f"{where}.{k}")
+    elif not (isinstance(expected, str) and "${" in expected):
+        got = list(got) if isinstance(got, tuple) else got
+        assert got == expected, f"{where}: spec has {got!r}, the option file {expected!r}"
+
+
+def _spec_value(spec, rt, group, key):
+    """Where build_spec puts ``group.key`` of the composed config."""
+    if group == "scene":
+        return spec.scene if key == "name" else (spec.effects if key == "effects"
+                                                 else spec.scene_params[key])
+    if group == "regularizer":
+        return spec.regularizer if key == "name" else spec.regularizer_options.get(key)
+    if group == "kernel":
+        return spec.kernel if key == "name" else getattr(spec, key)
+    return getattr({"time": spec.time, "runtime": rt}.get(group, spec), key)
+
+
 @pytest.mark.parametrize("group", ["scene", "regularizer", "kernel", "time", "output", "runtime",
                                    "neighbors"])
 def test_every_option_composes_and_validates(group):
+    """Each option file composes, validates, and every value it sets reaches the run spec."""
     for option in _options(group):
         spec, rt = build_spec(compose_cfg([f"{group}={option}"]))
-        assert spec is not None and rt is not None
+        own = OmegaConf.to_container(OmegaConf.load(Path(CONF) / group / f"{option}.yaml"))
+        own.pop("defaults", None)
+        assert own, option
+        for key, value in own.items():
+            _expect(value, _spec_value(spec, rt, group, key), f"{group}={option}: {key}")
+
+
+def _sweep_params(cfg):
+    params = cfg.hydra.sweeper.params
+    return {} if params is None else {k: str(v).split(",") for k, v in params.items()}
 
 
 @pytest.mark.parametrize("group", ["experiment", "sweep", "launcher", "debug"])
 def test_overlays_compose(group):
+    """Experiments and sweeps: every swept regularizer is an option of the group, and the first
+    point of the sweep composes, validates and carries each swept value into the spec;
+    experiments select their scene. Launchers select their plugin and set the Taichi thread
+    count (the one exported to the job, where exported). debug=tiny is a few hundred
+    particles and a few steps."""
+    regs = set(_options("regularizer"))
     for option in _options(group):
         if group == "launcher" and option == "ray":
             pytest.importorskip("hydra_plugins.hydra_ray_launcher")
-        cfg = compose_cfg([f"{group}={option}"])
-        build_spec(cfg)
+        cfg = compose_cfg([f"{group}={option}"], hydra=True)
+        spec, rt = build_spec(compose_cfg([f"{group}={option}"]))
+        params = _sweep_params(cfg)
+        if group == "sweep":
+            assert params and str(cfg.hydra.mode) == "RunMode.MULTIRUN", option
+        if group == "experiment":
+            text = (Path(CONF) / group / f"{option}.yaml").read_text()
+            assert f"override /scene: {spec.scene}" in text
+        assert set(params.get("regularizer", [])) <= regs, option
+        if params:
+            first = [f"{k}={v[0]}" for k, v in params.items()]
+            spec, rt = build_spec(compose_cfg([f"{group}={option}", *first]))
+            for k, v in params.items():
+                g, _, key = k.partition(".")
+                got = _spec_value(spec, rt, g, key or "name")
+                if key:
+                    assert float(got) == float(v[0]), (option, k, got)
+                else:  # a config group choice: the option's own name
+                    assert got == compose_cfg([f"{g}={v[0]}"])[g].name, (option, k, got)
+        if group == "launcher":
+            plugin = {"joblib": "JoblibLauncher", "submitit_local": "submitit_launcher.LocalLauncher",
+                      "slurm": "submitit_launcher.SlurmLauncher", "ray": "RayLauncher"}[option]
+            assert cfg.hydra.launcher._target_.endswith(plugin), cfg.hydra.launcher._target_
+            threads = cfg.hydra.job.env_set.get("TI_CPU_MAX_NUM_THREADS")
+            assert rt.cpu_max_num_threads is not None
+            assert threads is None or int(threads) == rt.cpu_max_num_threads
+        if group == "debug":
+            n = (spec.scene_params["n"] if spec.scene == "static_disorder"
+                 else round(2.0 / spec.scene_params["dx"])) ** 2
+            assert n <= 500 and spec.scene_params["t_end"] / spec.time.dt <= 10, (n, spec)
+
+
+@pytest.mark.parametrize("option", _options("experiment"))
+def test_experiment_names_its_study(option):
+    """An experiment's ``study:`` names its run directory (runs/<study>/...): config.yaml's own
+    default ``study: ${scene.name}`` must not override it."""
+    text = (Path(CONF) / "experiment" / f"{option}.yaml").read_text()
+    own = OmegaConf.load(Path(CONF) / "experiment" / f"{option}.yaml").get("study")
+    cfg = compose_cfg([f"experiment={option}"], hydra=True)
+    assert own is None or cfg.study == own, (option, cfg.study, text.splitlines()[1])
+    assert str(cfg.hydra.run.dir).startswith(f"runs/{cfg.study}/")
 
 
 SCENES = _options("scene")
 from taichi_sph2.regularizers import REGULARIZERS  # noqa: E402
 
 REGS = sorted(REGULARIZERS) + ["adaptive_paper"]  # adaptive's default rule is kalman
+# default tier: each scene once, with a regularizer of another family each; slow: all pairs
+PAIRS = [("static_disorder", "adaptive_paper"), ("taylor_green", "adaptive"),
+         ("taylor_green_kinematic", "evidence_pooled"), ("taylor_green_shifted", "conditioning")]
+ALL_PAIRS = [pytest.param(s, r, marks=pytest.mark.slow) for s in SCENES for r in REGS
+             if (s, r) not in PAIRS]
 
 
-@pytest.mark.parametrize("scene", SCENES)
-def test_debug_tiny_runs_every_scene_with_every_regularizer(tmp_path, scene):
-    for reg in REGS:
-        result, m = run_job(tmp_path / reg, [f"scene={scene}", f"regularizer={reg}", "debug=tiny"])
-        assert result["status"] in ("ok", "diverged"), (scene, reg, result["info"])
-        assert m is not None and len(m) >= 1
-        assert result["config"]["regularizer"]["name"] == reg.replace("_paper", "")
+@pytest.fixture(scope="module")
+def full_inverse_tiny(tmp_path_factory):
+    """The full inverse (regularizer=none) at debug=tiny on each scene, run once per module."""
+    runs = {}
+
+    def get(scene):
+        if scene not in runs:
+            runs[scene] = run_job(tmp_path_factory.mktemp(f"fi_{scene}"),
+                                  [f"scene={scene}", "regularizer=none", "debug=tiny"])
+        return runs[scene]
+
+    return get
+
+
+@pytest.mark.parametrize("scene,reg", PAIRS + ALL_PAIRS)
+def test_debug_tiny_run_stays_ok_with_bounded_errors(tmp_path, full_inverse_tiny, scene, reg):
+    """debug=tiny (dx = 0.125, 5 steps; static: n = 12): the well-conditioned tiny layout must
+    run ok, every error metric finite, below TINY_ERR_MAX and within TINY_RATIO of the full
+    inverse's on the same scene (a regularizer trades a little bias, docs/regularizers.md)."""
+    ref_res, ref = full_inverse_tiny(scene)
+    assert ref_res["status"] == "ok", ref_res["info"]
+    result, m = run_job(tmp_path, [f"scene={scene}", f"regularizer={reg}", "debug=tiny"])
+    assert result["status"] == "ok", (scene, reg, result["info"])
+    assert result["config"]["regularizer"]["name"] == reg.replace("_paper", "")
+    assert len(m) == len(ref) and np.allclose(m["t"], ref["t"])
+    cols = [c for c in ref.columns if c.startswith(("err_", "linf"))]
+    assert "err_lap_vx" in cols and "err_grad_vx" in cols
+    if len(m) > 1:  # dynamic scenes: p = 0 before the first solve (err_p = 1 at t = 0)
+        ref, m = ref[ref["t"] > 0], m[m["t"] > 0]
+    for c in cols:
+        for frame, who in ((ref, "none"), (m, reg)):
+            assert np.all(np.isfinite(frame[c])) and frame[c].max() < TINY_ERR_MAX, (who, c)
+        assert np.all(m[c] <= TINY_RATIO * ref[c] + 1e-12), (c, m[c].max(), ref[c].max())
 
 
 def _cli(args, cwd, env=None):
@@ -58,7 +170,7 @@ def _cli(args, cwd, env=None):
                           capture_output=True, text=True, timeout=600)
 
 
-@pytest.mark.parametrize("launcher", ["joblib", "submitit_local"])
+@pytest.mark.parametrize("launcher", ["joblib", pytest.param("submitit_local", marks=pytest.mark.slow)])
 def test_two_job_multirun_through_launcher(tmp_path, launcher):
     pytest.importorskip(f"hydra_plugins.hydra_{launcher.split('_')[0]}_launcher")
     out = _cli(["-m", "regularizer=none,adaptive", "scene=taylor_green_kinematic", "debug=tiny",
@@ -102,23 +214,28 @@ def test_lambda_sweep_compiles_once(tmp_path):
     assert first.returncode == 0, first.stderr[-2000:]
     files = sorted(p.name for p in cache.rglob("*") if p.is_file() and "lock" not in p.name)
     assert files
-    log = (tmp_path / "a" / "0" / "__main__.log").read_text()
+    logs = list((tmp_path / "a" / "0").glob("*.log"))  # named after hydra.job.name
+    assert len(logs) == 1, logs
+    log = logs[0].read_text()
     assert "pipeline: layout -> exact_operators" in log and "allocated: " in log
-    sweep = _cli(["-m", *common, "regularizer.lam=1e-6,1e-5,1e-3,1e-2,1e-1",
+    sweep = _cli(["-m", *common, "regularizer.lam=1e-6,1e-1",
                   f"hydra.sweep.dir={tmp_path}/b"], cwd=tmp_path, env=env)
     assert sweep.returncode == 0, sweep.stderr[-2000:]
     after = sorted(p.name for p in cache.rglob("*") if p.is_file() and "lock" not in p.name)
     assert [f for f in after if f.endswith(".tic")] == [f for f in files if f.endswith(".tic")]
-    assert len(list((tmp_path / "b").glob("*/result.json"))) == 5
+    assert len(list((tmp_path / "b").glob("*/result.json"))) == 2
 
 
 def test_pyproject_lists_every_package():
-    """The explicit package list in pyproject.toml (needed to ship conf/ as taichi_sph2.conf)
-    names every package directory of the source tree."""
+    """The explicit package list in pyproject.toml (needed to ship conf/ and analysis/ inside
+    taichi_sph2) names every package directory of the source tree, under the name its
+    package-dir mapping gives it."""
     import tomllib
 
-    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
-    found = {".".join(p.parent.relative_to(ROOT).parts) for p in (ROOT / "taichi_sph2").rglob("__init__.py")}
-    found |= {"analysis", "taichi_sph2.conf"}
-    found = {f for f in found if "conf" not in f or f == "taichi_sph2.conf"}
-    assert found <= listed
+    st = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    listed = set(st["packages"])
+    roots = {"taichi_sph2": "taichi_sph2", **st.get("package-dir", {})}  # name -> folder
+    found = {".".join([name, *p.parent.relative_to(ROOT / folder).parts])
+             for name, folder in roots.items() for p in (ROOT / folder).rglob("__init__.py")}
+    assert {"taichi_sph2.operators", "taichi_sph2.conf"} <= found
+    assert found <= listed, sorted(found - listed)

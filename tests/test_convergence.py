@@ -1,4 +1,4 @@
-"""Measured convergence orders on a smooth periodic field (formulation.md §9.2 table).
+"""Measured convergence orders on a smooth periodic field (docs/metrics.md §7.1 table).
 
 phi = sin(2 pi x) cos(2 pi y) on the periodic unit square, h = 1.2 dx, n = 20, 40, 80; the order
 is log2(e_40 / e_80) of the relative L2 error over all particles.

@@ -1,5 +1,6 @@
 """SPH(2) operators: polynomial exactness, the NumPy oracle, lattice H0, API errors."""
 
+import itertools
 import subprocess
 import sys
 
@@ -14,7 +15,7 @@ from taichi_sph2.operators.reference import (
 )
 from taichi_sph2.particles.domain import Domain
 from taichi_sph2.particles.lattice import perturbed_lattice
-from tolerances import EXACT_REL, REFERENCE_REL, TABLE_ABS
+from tolerances import CONTINUUM_ABS, EXACT_REL, REFERENCE_REL, TABLE_ABS
 
 
 def _quadratic(dim, rng):
@@ -34,7 +35,7 @@ def _layout(dim, eps, seed):
 @pytest.mark.parametrize("eps", [0.0, 0.3, 0.5])
 def test_open_layout_exact_for_linear_and_quadratic(dim, eps, rng):
     """Interior particles: <grad>(1) exact for linear; Hessian, <grad>(2), Laplacian exact for
-    quadratics, on random disorder up to 0.5 dx (formulation §3.3)."""
+    quadratics, on random disorder up to 0.5 dx (docs/operators.md §5.3)."""
     x, dx = _layout(dim, eps, seed=int(rng.integers(1 << 30)))
     Q, b, c0 = _quadratic(dim, rng)
     lin = x @ b + c0
@@ -94,18 +95,52 @@ def test_engine_matches_numpy_reference(dim, box, rng):
         assert err < REFERENCE_REL * np.abs(theirs[keep]).max() * max(1.0, res.cond[keep].max())
 
 
-def test_lattice_moment_matrix_matches_tabulated_values():
-    """formulation.md §1.4 (independently derived table) and the continuum limit."""
-    M0 = lattice_moment_matrix(2, "wendland_c2", 1.2)
-    assert abs(M0[0, 0] - 0.8040) < TABLE_ABS and abs(M0[0, 1] - 0.1960) < TABLE_ABS
-    assert abs(M0[2, 2] - 0.1960) < TABLE_ABS and abs(np.linalg.cond(M0) - 5.10) < 5e-3
-    M3 = lattice_moment_matrix(3, "wendland_c2", 1.2)
-    assert abs(M3[0, 0] - 0.6624) < TABLE_ABS and abs(M3[3, 3] - 0.1688) < TABLE_ABS
-    assert abs(np.linalg.cond(M3) - 5.92) < 5e-3
+def _lattice_sum_H0(dim, h_over_dx):
+    """H0 by a brute-force sum over the integer lattice (dx = 1), Wendland C2: on a
+    point-symmetric stencil G = 0 and A = a0 I, so M = sum_j omega_j s_j s_j^T with
+    omega_j = (-w'/r)_j / (a0 r_j^2), a0 = sum_j (-w'/r)_j x_j^2 (docs/operators.md §5.2, §5.4). The
+    kernel's normalisation cancels: -w'/r is taken as (1 - q/2)^3_+ (w' = -5 alpha q (1-q/2)^3 / h)."""
+    m = int(np.ceil(2 * h_over_dx)) + 1
+    j = np.array([p for p in itertools.product(range(-m, m + 1), repeat=dim) if any(p)], float)
+    r = np.linalg.norm(j, axis=1)
+    g = np.clip(1.0 - r / h_over_dx / 2.0, 0.0, None) ** 3
+    a0 = np.sum(g * j[:, 0] ** 2)
+    pairs = [(0, 0), (1, 1), (0, 1)] if dim == 2 else [(0, 0), (1, 1), (2, 2), (0, 1), (1, 2), (2, 0)]
+    s = np.stack([j[:, a] * j[:, b] for a, b in pairs], 1)
+    return np.einsum("j,jm,jl->ml", g / (a0 * r**2), s, s)
+
+
+TABLE = {(2, 1.2): (0.8040, 0.1960, 0.1960), (2, 1.5): (0.7779, 0.2221, 0.2221),
+         (3, 1.2): (0.6624, 0.1688, 0.1688)}
+
+
+@pytest.mark.parametrize("dim,h_over_dx", sorted(TABLE))
+def test_lattice_moment_matrix_equals_a_brute_force_lattice_sum(dim, h_over_dx):
+    """H0 of the package (the reference operators on a periodic lattice) against the lattice
+    sum above, which also reproduces the 4-digit table of docs/operators.md §5.4; block
+    diagonal (normal / shear) and not isotropic on the square lattice."""
+    M0 = lattice_moment_matrix(dim, "wendland_c2", h_over_dx)
+    ref = _lattice_sum_H0(dim, h_over_dx)
+    assert np.abs(M0 - ref).max() < REFERENCE_REL
+    normal_diag, off, shear_diag = TABLE[dim, h_over_dx]  # docs/operators.md §5.4
+    assert abs(ref[0, 0] - normal_diag) < TABLE_ABS and abs(ref[0, 1] - off) < TABLE_ABS
+    assert abs(ref[-1, -1] - shear_diag) < TABLE_ABS
+    assert np.abs(ref[:dim, dim:]).max() < 1e-14  # odd moments vanish
+    normal_off, shear = ref[0, 1], ref[dim, dim]
+    assert abs(normal_off - shear) < 1e-12 and abs(ref[0, 0] - normal_off - 2 * shear) > 0.1
+
+
+def test_lattice_moment_matrix_tends_to_the_continuum_limit():
+    """As h/dx grows the lattice sum is a finer quadrature of the isotropic continuum moments
+    M_c = (d_ab d_ce + d_ac d_be + d_ae d_bc) / (d + 2) (eigenvalues 1, 1/2, 1/4 in 2D;
+    1, 2/5 (x2), 1/5 (x3) in 3D), independent of the kernel."""
     assert np.allclose(np.sort(np.linalg.eigvals(continuum_moment_matrix(2)).real), [0.25, 0.5, 1])
     assert np.allclose(
         np.sort(np.linalg.eigvals(continuum_moment_matrix(3)).real), [0.2] * 3 + [0.4] * 2 + [1]
     )
+    assert np.abs(lattice_moment_matrix(2, "wendland_c2", 6.0) - continuum_moment_matrix(2)).max() < CONTINUUM_ABS
+    assert np.abs(_lattice_sum_H0(3, 4.0) - continuum_moment_matrix(3)).max() < CONTINUUM_ABS
+    assert np.abs(_lattice_sum_H0(2, 1.2) - continuum_moment_matrix(2)).max() > 10 * CONTINUUM_ABS
 
 
 def test_perfect_lattice_has_lattice_operator_everywhere():

@@ -83,7 +83,7 @@ def test_baselines_are_inactive_on_the_lattice(perfect, name):
 
 def test_one_kalman_step_is_the_corrected_map_formula(disordered):
     """P^- = alpha^-1 I (literal variant, zero previous P) and mean x_bar: one update equals
-    x_bar + (H^T H + lam I)^-1 H^T (y - H x_bar), lam = ||dH||^2 / n (formulation §7.2)."""
+    x_bar + (H^T H + lam I)^-1 H^T (y - H x_bar), lam = ||dH||^2 / n (docs/regularizers.md §5.2)."""
     alpha = 0.5
     first = _run(disordered, "kalman", variant="literal", alpha=alpha, r_min=1e-300, tau=np.inf)
     rng = np.random.default_rng(0)
@@ -196,19 +196,30 @@ def test_data_driven_regularizers_are_exact_on_quadratics_and_react_to_noise(dis
 
 def test_adaptive_rules_are_the_named_methods(disordered):
     """``adaptive`` is the issue #9 winner (the Kalman history) by default and the paper's rule
-    with ``rule=paper``: the same numbers as the classes it names."""
+    with ``rule=paper`` (docs/regularizers.md): the classes it names, and their numbers. The
+    paper's rule: lambda = kappa ||M - H0||_F^2 / n and the MAP solve with x_bar = 0; the
+    conditioning rule: lambda = max((tau sigma_0)^2 - sigma_min(M)^2, 0) / 4; the Kalman
+    history's first call: the full inverse (zero previous covariance)."""
     from taichi_sph2.regularizers import AdaptiveBayes, ConditioningRidge, KalmanHistory
 
     assert type(make_regularizer("adaptive", 2)) is KalmanHistory
     assert type(make_regularizer("adaptive", 2, rule="paper")) is AdaptiveBayes
     assert type(make_regularizer("adaptive", 2, rule="conditioning", tau=0.2)) is ConditioningRidge
-    paper = _run(disordered, "adaptive", rule="paper")
-    assert np.abs(paper.lam).max() > 0  # the paper's lambda is active off the lattice
-    for name, opts, ref in [("adaptive", {"rule": "paper"}, paper),
-                            ("adaptive", {"rule": "conditioning"}, _run(disordered, "conditioning")),
-                            ("adaptive", {}, _run(disordered, "kalman"))]:
-        r = _run(disordered, name, **opts)
-        assert np.array_equal(r.x, ref.x) and np.array_equal(r.lam, ref.lam)
+    paper = _run(disordered, "adaptive", rule="paper", kappa_lambda=2.0, lam_max=10.0)
+    lam = 2.0 * np.sum((paper.M - paper.H0) ** 2, axis=(1, 2)) / 3
+    assert lam.min() > 0 and np.allclose(paper.lam, lam, rtol=1e-12)
+    A = np.einsum("iba,ibc->iac", paper.M, paper.M) + lam[:, None, None] * np.eye(3)
+    x = np.linalg.solve(A, np.einsum("iba,ib->ia", paper.M, paper.y)[..., None])[..., 0]
+    assert np.allclose(paper.x, x, rtol=1e-9, atol=1e-9 * np.abs(x).max())
+    cond = _run(disordered, "adaptive", rule="conditioning", tau=0.9)
+    s0 = np.linalg.svd(cond.H0, compute_uv=False).min()
+    smin = np.linalg.svd(cond.M, compute_uv=False)[:, -1]
+    expected = np.maximum((0.9 * s0) ** 2 - smin**2, 0.0) / 4
+    assert (expected > 0).any() and np.allclose(cond.lam, expected, rtol=1e-8, atol=1e-14)
+    fi = _run(disordered)
+    kal = _run(disordered, "adaptive")
+    assert np.allclose(kal.x, fi.x, rtol=1e-10, atol=1e-10 * np.abs(fi.x).max())
+    assert kal.state is not None and kal.state["P"].shape[0] == len(disordered)
 
 
 def test_conditioning_rule_limits(perfect, disordered):

@@ -10,51 +10,72 @@ import numpy as np
 import pytest
 
 from helpers import compose_cfg, run_job
-from tolerances import REORDER_REL, REORDER_ROUNDOFF_REL
+from tolerances import REFERENCE_REL, REORDER_REL, REORDER_ROUNDOFF_REL
 from taichi_sph2.effects import make_effect
 from taichi_sph2.effects.base import ParticleState, Pipeline, StepContext
-from taichi_sph2.linalg.bicgstab import bicgstab
 from taichi_sph2.operators.service import Operators
 from taichi_sph2.particles.domain import Domain
 from taichi_sph2.particles.lattice import perturbed_lattice
 
 
-def _poisson_error(n, eps=0.3):
-    """Solve <lap p> = f (manufactured, periodic unit square) with the PPE machinery."""
+def _project(n, eps=0.3, rtol=1e-11):
+    """Run the ``pressure_projection`` effect on u* = (dt / rho) grad p_ex, p_ex = sin(kx)
+    sin(ky) on a perturbed periodic lattice: it solves <lap p> = rho/dt <div u*> (~ lap p_ex)
+    with its bordered BiCGSTAB (docs/isph.md §4), so p -> p_ex as h -> 0."""
     dx = 1.0 / n
     dom = Domain(2, (0.0, 0.0), (1.0, 1.0), (True, True))
     x = dom.wrap(perturbed_lattice([n, n], dx, eps, seed=n))
     k = 2 * np.pi
     p_ex = np.sin(k * x[:, 0]) * np.sin(k * x[:, 1])
-    f = -2 * k * k * p_ex
+    grad = k * np.stack([np.cos(k * x[:, 0]) * np.sin(k * x[:, 1]),
+                         np.sin(k * x[:, 0]) * np.cos(k * x[:, 1])], 1)
     V = np.full(len(x), dx * dx)
     ops = Operators(2, "wendland_c2", "none", {}, 1.2 * dx, dx, dom)
     ops.update(x, V)
     state = ParticleState(len(x), 2)
     state["x"], state["V"] = x, V
-    eff = make_effect("pressure_projection", rtol=1e-11, maxiter=2000)
-    ctx = StepContext(dt=1.0, ops=ops)
+    eff = make_effect("pressure_projection", rho=2.0, rtol=rtol, maxiter=3000, warm_start="none")
+    ctx = StepContext(dt=0.5, ops=ops)
     eff.setup(state, ctx)
-    # reuse the effect's bordered solve by feeding rho/dt * div = f through a fake u*:
-    a, diag = ops.laplacian_matrix()
-    w = V / V.sum() * np.mean(np.abs(diag))
-    N = len(x)
+    state["u_star"] = ctx.dt / 2.0 * grad
+    eff.apply(state, ctx)
+    assert ctx.records["ppe_converged"]
+    return dom, x, V, p_ex, state, ops
 
-    def matvec(z):
-        return np.append(ops.laplacian_apply(z[:N]) + z[N], w @ z[:N])
 
-    dd = np.append(diag, np.mean(np.abs(diag)))
-    z, info = bicgstab(matvec, np.append(f, 0.0), precond=lambda r: r / dd, rtol=1e-11,
-                       maxiter=3000)
-    assert info.converged
-    p = z[:N] - z[:N].mean()
-    return float(np.sqrt(np.mean((p - p_ex) ** 2)) / np.sqrt(np.mean(p_ex**2)))
+def _rel_error(p, p_ex):
+    e = (p - p.mean()) - (p_ex - p_ex.mean())
+    return float(np.sqrt(np.mean(e**2) / np.mean(p_ex**2)))
 
 
 def test_manufactured_poisson_converges_at_second_order():
-    e32, e64 = _poisson_error(32), _poisson_error(64)
-    assert np.log2(e32 / e64) > 1.75  # formulation §9.2: 7.9e-3 -> 2.0e-3 (order 2)
+    """The projection's pressure for u* = grad p_ex converges to p_ex at O(h^2) on a
+    disordered layout (docs/metrics.md §7.2: 7.9e-3 -> 2.0e-3 with the exact
+    right-hand side; ~7.7e-3 -> 1.9e-3 here, where the divergence is the SPH(2) one)."""
+    e32, e64 = (_rel_error(s["p"], p_ex) for _, _, _, p_ex, s, _ in (_project(32), _project(64)))
+    assert np.log2(e32 / e64) > 1.75
     assert e64 < 5e-3
+
+
+def test_projection_solves_the_bordered_system_of_an_independent_dense_laplacian():
+    """The effect's p against numpy: the SPH(2) Laplacian matrix built column by column from
+    the NumPy reference operators (reference_operators on the unit vectors), the divergence
+    from the reference too, and the bordered system [K 1; V^T 0] [p; mu] = [rho/dt div; 0]
+    solved densely."""
+    from taichi_sph2.operators.reference import reference_operators
+
+    dom, x, V, _, state, ops = _project(16)
+    N = len(x)
+    ref = reference_operators(x, np.eye(N), V, ops.h, dom)
+    K = ref["lap"]  # K[i, j] = <lap e_j>_i
+    assert np.allclose(K @ np.ones(N), 0.0, atol=1e-9 * np.abs(K).max())
+    div = np.einsum("iaa->i", reference_operators(x, state["u_star"], V, ops.h, dom)["g2"])
+    assert np.allclose(state["div_u_star"], div, rtol=0, atol=REFERENCE_REL * np.abs(div).max())
+    B = np.block([[K, np.ones((N, 1))], [V[None, :], np.zeros((1, 1))]])
+    z = np.linalg.solve(B, np.append(2.0 / 0.5 * div, 0.0))
+    p = z[:N] - z[:N].mean()
+    assert np.abs(p).max() > 0.1
+    assert np.allclose(state["p"], p, rtol=0, atol=1e-8 * np.abs(p).max())
 
 
 def test_short_dynamic_tgv_keeps_divergence_small_and_follows_energy_decay(tmp_path):
@@ -170,8 +191,8 @@ def test_pipeline_rejects_reading_a_field_only_a_later_effect_writes():
         Pipeline(effects, provided=("x", "V", "u"))
 
 
-def test_kinematic_tgv_reproduces_the_formulations_surrogate_numbers(tmp_path):
-    """formulation.md §8.4/§6.5.1 [D-checked there with an independent NumPy script]: in the
+def test_kinematic_tgv_reproduces_the_reference_surrogate_numbers(tmp_path):
+    """docs/metrics.md §7.3 (checked there with an independent NumPy script): in the
     kinematic surrogate (dx = 0.05, h = 1.2 dx, k = pi) max kappa(M) grows 17 -> 2.3e3 -> 1.1e5
     at t = 0.2, 0.29, 0.4, and at t = 0.2 the FI Laplacian error is 5.8e-3 against 1.9e-2 for
     the adaptive lambda with the zero prior. Two significant digits are quoted there."""

@@ -9,7 +9,7 @@ EXACT_REL = 1e-10
 REFERENCE_REL = 1e-9
 
 #: Convergence-order slack: observed orders from three resolutions of one seeded layout
-#: scatter by about +-0.15 around the asymptotic rate (formulation.md §9.2 table).
+#: scatter by about +-0.15 around the asymptotic rate (docs/metrics.md §7.1 table).
 SLOPE_TOL = 0.25
 
 #: Kernel normalisation and gradient moments by lattice quadrature (h/dx = 4 and 8): the midpoint rule on a smooth
@@ -20,7 +20,12 @@ QUADRATURE_REL = 1e-4
 #: Dense solves vs NumPy on well-conditioned random 6x6 systems (kappa < 1e3).
 LINALG_REL = 1e-11
 
-#: Lattice moment matrix H0 entries as tabulated to 4 digits in formulation.md §1.4.
+#: Lattice H0 at large h/dx vs the isotropic continuum moments (docs/operators.md §5.4): the
+#: lattice sum is a midpoint rule, off by 2.4e-4 (2D, h/dx = 6) and 3e-4 (3D, h/dx = 4); at
+#: h/dx = 1.2 the lattice is 5e-2 away, so 1e-3 tells the two apart.
+CONTINUUM_ABS = 1e-3
+
+#: H0 entries as tabulated to 4 digits in docs/operators.md §5.4 (half a unit of the last).
 TABLE_ABS = 6e-5
 
 #: Same run with the particles reordered. Without a pressure solve the operators agree to
@@ -29,3 +34,11 @@ TABLE_ABS = 6e-5
 #: a different Krylov path, so pressure-dependent metrics agree to ~1e-7 only.
 REORDER_ROUNDOFF_REL = 1e-10
 REORDER_REL = 1e-6
+
+#: debug=tiny run of any regularizer (dx = 0.125, k = pi; static: n = 12, k = 2 pi): the
+#: full inverse's relative errors there are 0.03-0.13 (err_p the largest), so every error
+#: stays below 0.2 on a sound run; a blow-up or a wrong operator is off by far more.
+TINY_ERR_MAX = 0.2
+#: ... and each regularizer within 1.5x of the full inverse on the same well-conditioned
+#: layout (observed <= 1.37x: adaptive_paper's mixed Hessian term on the static layout).
+TINY_RATIO = 1.5

@@ -82,7 +82,7 @@ def test_clumped_pair(reg):
 def _two_lines():
     """Particle 0 at the centre with all of its neighbours on the lines x = 0.5 and y = 0.5:
     every s_ij lies in the span of (1,0,0) and (0,1,0), so M_0 is singular however many
-    neighbours it has (formulation §1.3); the rest is a regular lattice far away."""
+    neighbours it has (docs/operators.md §3.3); the rest is a regular lattice far away."""
     c = np.array([0.5, 0.5])
     arms = [c + s * np.array(v) * DX for s in (-2, -1, 1, 2) for v in ((1, 0), (0, 1))]
     bg = lattice([N, N], DX)
@@ -127,7 +127,10 @@ def test_one_sided_support(reg):
     assert _rel(r.gradient2[inner], g[inner]) < 0.05
 
 
-def test_large_2d_layout_and_3d_disordered_box():
+@pytest.mark.slow
+def test_large_2d_layout():
+    """160 000 particles at eps = 0.5 with the paper's adaptive lambda: finite, and the
+    SPH(2) gradient within 1e-3 (the O(h^2) regime at dx = 1/400)."""
     n = 400  # 160 000 particles
     dx = 1.0 / n
     x = Domain.from_box(2, [1, 1]).wrap(perturbed_lattice([n, n], dx, 0.5, seed=1))
@@ -135,12 +138,18 @@ def test_large_2d_layout_and_3d_disordered_box():
     r = taichi_sph2.evaluate_operators(x, phi, np.full(len(x), dx * dx), 1.2 * dx, box=[1, 1],
                                        regularizer="adaptive", regularizer_options={"rule": "paper"})
     assert _finite(r) and _rel(r.gradient2, g) < 1e-3
+
+
+@pytest.mark.parametrize("reg", ["none", "adaptive_paper", pytest.param("tsvd", marks=pytest.mark.slow)])
+def test_3d_disordered_box(reg):
+    """A disordered periodic 3D box (14^3, eps = 0.5, k h = 0.54): finite, and the Laplacian
+    error below 0.1 (the full inverse's is 6.5e-2, the paper's lambda 6.9e-2). TSVD is slow
+    only because of its 3D compile (~12 s cold)."""
     m = 14
     x3 = Domain.from_box(3, [1, 1, 1]).wrap(perturbed_lattice([m] * 3, 1 / m, 0.5, seed=2))
     phi3 = np.sin(K * x3[:, 0]) * np.cos(K * x3[:, 1]) * np.cos(K * x3[:, 2])
-    for reg, opts in (("none", {}), ("adaptive", {"rule": "paper"}), ("tsvd", {})):
-        r3 = taichi_sph2.evaluate_operators(x3, phi3, np.full(len(x3), m**-3.0), 1.2 / m,
-                                            box=[1, 1, 1], regularizer=reg, regularizer_options=opts)
-        assert _finite(r3)
-        lap_ex = -3 * K * K * phi3
-        assert _rel(r3.laplacian, lap_ex) < 0.5
+    name, opts = ("adaptive", {"rule": "paper"}) if reg == "adaptive_paper" else (reg, {})
+    r3 = taichi_sph2.evaluate_operators(x3, phi3, np.full(len(x3), m**-3.0), 1.2 / m,
+                                        box=[1, 1, 1], regularizer=name, regularizer_options=opts)
+    assert _finite(r3)
+    assert _rel(r3.laplacian, -3 * K * K * phi3) < 0.1
