@@ -4,7 +4,7 @@ OpenMP off and on) and this package's dynamic ISPH Taylor-Green, timed in the sa
     python3 -m venv /tmp/peer-venv && /tmp/peer-venv/bin/pip install pysph==1.0b2 h5py matplotlib scipy
     python benchmarks/pysph_side_by_side.py --pysph /tmp/peer-venv/bin/pysph [--tf 0.1]
 
-Matched physics (shared/docs/peers.md §6): PySPH's box is [0,1]^2 with 2 x 2 cells of size
+Matched physics (docs/metrics.md §8): PySPH's box is [0,1]^2 with 2 x 2 cells of size
 1/2; ours is [-1,1]^2 with cells of size 1, U = 1, nu = 1e-3, i.e. a cell Reynolds number of
 1000, which is PySPH's ``--re 2000``; both at 40 x 40 = 1600 particles. Reported: microseconds
 per particle-step of the solver loop (PySPH's "Run took"; ours: the run loop minus the first,

@@ -61,10 +61,10 @@ def main(kin, dyn, shift):
 
 Produced by the commands in `scripts/results_page.py` (its docstring); the runs were made with
 commit 026e3cb (the shifted `kalman`/`kalman_ungated` runs: e463be6, after the shifting fix),
-whose numerics later commits do not change; relative L2 errors over all particles (formulation §9.1.3); Δx = 0.05, h = 1.2Δx,
+whose numerics later commits do not change; relative L2 errors over all particles (docs/metrics.md §4); Δx = 0.05, h = 1.2Δx,
 Δt = 1e-3 s, k = π.
 
-## Kinematic surrogate (formulation §9.1.6, `experiment=paper_tgv_kinematic`)
+## Kinematic surrogate (docs/metrics.md §3.2, `experiment=paper_tgv_kinematic`)
 
 Particles advected by the exact velocity, operators applied to the exact field. Per cell:
 ∇u from SPH(1) / ∇u from SPH(2) / ∇²u / max κ(M).
@@ -78,7 +78,7 @@ of the stability suite:
 
 The full inverse breaks down between t = 0.2 and 0.29 s (max κ(M) 17 → 2.3e3 → 1.1e5), as the
 seed paper shows. Every memoryless regularizer removes most of the burst in ⟨∇u⟩(2) while
-the Laplacian error still grows (formulation §4: ⟨∇⟩(2) is damped against Hessian errors by
+the Laplacian error still grows (docs/operators.md §6.5: ⟨∇⟩(2) is damped against Hessian errors by
 G_i, the Laplacian is not). The Kalman history (`kalman`, the default rule of `adaptive`
 since the oracle study of docs/automatic_regularizer.md: decoupled, `prior_var = 0.01`,
 conditioning gate `tau = 0.3`) is the exception: it carries each particle's last
@@ -92,7 +92,7 @@ towards zero.
 ![lambda](figures/fig1_lambda_taylor_green_kinematic.png)
 
 The paper's adaptive λ concentrates where the layout is stretched, but also at the vortex centres,
-where the layout is only rotated: ‖ΔH‖ is not rotation invariant (formulation §6.5.2).
+where the layout is only rotated: ‖ΔH‖ is not rotation invariant (docs/regularizers.md §4.5).
 
 ![cost](figures/fig5_accuracy_cost_taylor_green_kinematic.png)
 

@@ -3,7 +3,7 @@
 Everything that needs Taichi asks :func:`ensure_initialized` (or the caller runs :func:`init`
 explicitly with its own settings). Importing :mod:`taichi_sph2` never initialises Taichi.
 
-Defaults follow ``shared/docs/taichi-hydra-notes.md`` §0: f64 (Taichi's default is f32),
+Defaults (docs/operators.md §8.1): f64 (Taichi's default is f32),
 ``fast_math`` off for reference runs, the offline compile cache on, and the daily version
 check of ``ti.init`` disabled.
 """

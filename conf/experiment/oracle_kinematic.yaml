@@ -6,14 +6,14 @@ defaults:
   - override /scene: taylor_green_kinematic
 study: oracle_kinematic
 scene:
-  t_end: 2.0
+  t_end: 2.0  # [s]
 output:
-  output_times: [0.1, 0.2, 0.29, 0.4, 0.5, 0.75, 1.0, 1.5, 2.0]
+  output_times: [0.1, 0.2, 0.29, 0.4, 0.5, 0.75, 1.0, 1.5, 2.0]  # [s]
   snapshots: false
 hydra:
   mode: MULTIRUN
   sweeper:
     params:
-      kernel.h_over_dx: 1.2,1.5
-      scene.k: 3.141592653589793,6.283185307179586
+      kernel.h_over_dx: 1.2,1.5  # [-] h / dx
+      scene.k: 3.141592653589793,6.283185307179586  # [1/m] pi, 2 pi
       regularizer: none,fixed_lam1e-6,fixed_lam1e-5,fixed_lam1e-4,fixed_lam1e-3,fixed_lam1e-2,fixed_lam1e-1,adaptive_paper,adaptive_operator_prior,conditioning,conditioning_tau0.25,tsvd,kalman,kalman_ungated,evidence,evidence_pooled,gcv,hybrid

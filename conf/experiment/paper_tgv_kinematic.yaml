@@ -1,13 +1,13 @@
 # @package _global_
-# The kinematic surrogate of the paper's experiment (formulation §9.1.6) for every regularizer,
+# The kinematic surrogate of the paper's experiment (docs/metrics.md §3.2) for every regularizer,
 # to t = 2 s (the full inverse breaks down near 0.29 s).
 defaults:
   - override /scene: taylor_green_kinematic
 study: paper_tgv_kinematic
 scene:
-  t_end: 2.0
+  t_end: 2.0  # [s]
 output:
-  output_times: [0.1, 0.2, 0.29, 0.4, 0.5, 0.75, 1.0, 1.5, 2.0]
+  output_times: [0.1, 0.2, 0.29, 0.4, 0.5, 0.75, 1.0, 1.5, 2.0]  # [s]
 hydra:
   mode: MULTIRUN
   sweeper:

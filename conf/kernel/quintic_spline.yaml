@@ -2,4 +2,4 @@ defaults:
   - base_kernel
   - _self_
 name: quintic_spline
-h_over_dx: 1.0    # support 3h = 3 dx
+h_over_dx: 1.0    # [-] h / dx: support 3h = 3 dx (docs/operators.md §2.6)

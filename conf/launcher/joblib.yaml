@@ -5,9 +5,9 @@ defaults:
   - override /hydra/launcher: joblib
 hydra:
   launcher:
-    n_jobs: 2
+    n_jobs: 2                    # [processes]
   job:
     env_set:
-      TI_CPU_MAX_NUM_THREADS: "1"
+      TI_CPU_MAX_NUM_THREADS: "1"  # [threads per job]
 runtime:
-  cpu_max_num_threads: 1
+  cpu_max_num_threads: 1  # [threads per job]

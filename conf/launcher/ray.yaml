@@ -6,8 +6,8 @@ hydra:
   launcher:
     ray:
       init:
-        num_cpus: 2
+        num_cpus: 2  # [cores]
         include_dashboard: false
         _node_ip_address: 127.0.0.1
 runtime:
-  cpu_max_num_threads: 1
+  cpu_max_num_threads: 1  # [threads per job]

@@ -6,18 +6,18 @@ defaults:
   - override /hydra/launcher: submitit_slurm
 hydra:
   launcher:
-    timeout_min: 120
-    cpus_per_task: 4
-    mem_gb: 8
-    nodes: 1
-    tasks_per_node: 1
+    timeout_min: 120        # [min]
+    cpus_per_task: 4        # [cores]
+    mem_gb: 8               # [GB]
+    nodes: 1                # [nodes]
+    tasks_per_node: 1       # [tasks]
     partition: ${oc.env:SLURM_PARTITION,null}
     account: ${oc.env:SLURM_ACCOUNT,null}
-    array_parallelism: 64
+    array_parallelism: 64   # [jobs running at once]
     setup:
       - export TI_SKIP_VERSION_CHECK=ON
   job:
     env_set:
-      TI_CPU_MAX_NUM_THREADS: "4"
+      TI_CPU_MAX_NUM_THREADS: "4"  # [threads per job]
 runtime:
-  cpu_max_num_threads: 4
+  cpu_max_num_threads: 4  # [threads per job]

@@ -5,7 +5,7 @@ defaults:
   - override /hydra/launcher: submitit_local
 hydra:
   launcher:
-    timeout_min: 60
-    cpus_per_task: 1
+    timeout_min: 60   # [min]
+    cpus_per_task: 1  # [cores]
 runtime:
-  cpu_max_num_threads: 1
+  cpu_max_num_threads: 1  # [threads per job]

@@ -1,4 +1,4 @@
-# the paper's lambda with the operator prior x_bar = H0^-1 y (formulation §6.5.1, R3)
+# the paper's lambda with the operator prior x_bar = H0^-1 y (docs/regularizers.md §4.4)
 defaults:
   - adaptive_paper
   - _self_

@@ -2,4 +2,4 @@
 defaults:
   - conditioning
   - _self_
-tau: 0.25
+tau: 0.25  # [-] in units of sigma_min(H0)

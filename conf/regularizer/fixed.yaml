@@ -2,7 +2,7 @@ defaults:
   - base_regularizer
   - _self_
 name: fixed
-lam: 1.0e-4
+lam: 1.0e-4        # [-] (M_i is dimensionless)
 form: tikhonov     # tikhonov | lavrentiev
 gamma: identity    # identity | frobenius
 prior: zero        # zero | operator

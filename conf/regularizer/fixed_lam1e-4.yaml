@@ -3,4 +3,4 @@
 defaults:
   - fixed
   - _self_
-lam: 1e-4
+lam: 1e-4  # [-] (M_i is dimensionless)

@@ -1,8 +1,8 @@
 defaults:
   - base_regularizer
   - _self_
-# generalised cross-validation on the per-neighbour system (formulation §8.2)
+# generalised cross-validation on the per-neighbour system (docs/regularizers.md §10)
 name: gcv
-lam_min: 1.0e-10
-lam_max: 1.0
-n_grid: 41
+lam_min: 1.0e-10   # [-] lambda grid, log-spaced
+lam_max: 1.0       # [-]
+n_grid: 41         # [values]

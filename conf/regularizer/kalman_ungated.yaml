@@ -3,4 +3,4 @@
 defaults:
   - kalman
   - _self_
-tau: .inf
+tau: .inf  # [-] no gate

@@ -3,9 +3,9 @@ defaults:
   - _self_
 arch: cpu
 precision: f64
-cpu_max_num_threads: null
+cpu_max_num_threads: null  # [threads] null: Taichi's default
 offline_cache: true
 offline_cache_file_path: null
 fast_math: false
 debug: false
-random_seed: 0
+random_seed: 0             # [-] Taichi's RNG seed

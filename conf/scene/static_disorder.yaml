@@ -1,14 +1,14 @@
 defaults:
   - base_scene
   - _self_
-# Frozen perturbed lattice on the periodic unit square, one evaluation (formulation §9.2).
+# Frozen perturbed lattice on the periodic unit square, one evaluation (docs/metrics.md §3.1).
 name: static_disorder
-n: 40
-eps: 0.3
-seed: 0
+n: 40             # [particles per axis] dx = 1/n m
+eps: 0.3          # [dx] perturbation amplitude, eps dx U[-1/2, 1/2]^2
+seed: 0           # [-] layout seed
 field: sin        # sin | quadratic
-k: 6.283185307179586
-t_end: 0.0
+k: 6.283185307179586  # [1/m] 2 pi
+t_end: 0.0        # [s] one evaluation at t = 0
 effects:
   layout: {}
   exact_operators: {}

@@ -1,18 +1,18 @@
 defaults:
   - base_scene
   - _self_
-# The paper's experiment (seed Table 1; formulation §9.1): dynamic ISPH on periodic [-1,1]^2,
-# U=1, nu=1e-3, rho=1, dx=0.05 (1600 particles), k=pi [U4], no shifting.
+# The paper's experiment (seed Table 1; docs/isph.md §10): dynamic ISPH on periodic [-1,1]^2,
+# U=1, nu=1e-3, rho=1, dx=0.05 (1600 particles), k=pi (not stated in the paper), no shifting.
 name: taylor_green
-dx: 0.05
-U: 1.0
-nu: 1.0e-3
-rho: 1.0
-k: 3.141592653589793
-t_end: 1.0
+dx: 0.05                 # [m] particle spacing (40 x 40 particles)
+U: 1.0                   # [m/s]
+nu: 1.0e-3               # [m^2/s]
+rho: 1.0                 # [kg/m^3]
+k: 3.141592653589793     # [1/m] pi
+t_end: 1.0               # [s]
 effects:
   layout: {}
   viscosity: {nu: "${scene.nu}"}
-  pressure_projection: {rho: "${scene.rho}", rtol: 1.0e-8, maxiter: 500}
+  pressure_projection: {rho: "${scene.rho}", rtol: 1.0e-8, maxiter: 500}  # rtol [-], maxiter [iterations]
   pressure_correction: {rho: "${scene.rho}"}
   position_update: {}

@@ -1,15 +1,15 @@
 defaults:
   - base_scene
   - _self_
-# Kinematic surrogate (formulation §9.1.6): particles advected by the exact velocity (RK4),
+# Kinematic surrogate (docs/metrics.md §3.2): particles advected by the exact velocity (RK4),
 # operators applied to the exact field at the particle positions. No pressure, no solver.
 name: taylor_green_kinematic
-dx: 0.05
-U: 1.0
-nu: 1.0e-3
-rho: 1.0
-k: 3.141592653589793
-t_end: 1.0
+dx: 0.05                 # [m] particle spacing (40 x 40 particles)
+U: 1.0                   # [m/s]
+nu: 1.0e-3               # [m^2/s]
+rho: 1.0                 # [kg/m^3]
+k: 3.141592653589793     # [1/m] pi
+t_end: 1.0               # [s]
 effects:
   layout: {every_step: false}
   exact_operators: {}

@@ -6,4 +6,4 @@ hydra:
   mode: MULTIRUN
   sweeper:
     params:
-      regularizer.lam: 1e-6,1e-5,1e-4,1e-3,1e-2,1e-1
+      regularizer.lam: 1e-6,1e-5,1e-4,1e-3,1e-2,1e-1  # [-]

@@ -6,5 +6,5 @@ hydra:
   mode: MULTIRUN
   sweeper:
     params:
-      scene.n: 20,40,80,160
-      scene.eps: 0.0,0.3,0.5
+      scene.n: 20,40,80,160  # [particles per axis]
+      scene.eps: 0.0,0.3,0.5  # [dx]

@@ -2,6 +2,6 @@ defaults:
   - base_time
   - _self_
 mode: fixed
-dt: 1.0e-3        # the TG default (formulation §5.4, U4)
-c_cfl: 0.25
-c_visc: 0.125
+dt: 1.0e-3        # [s] the TG default (docs/isph.md §9.1)
+c_cfl: 0.25       # [-] used in cfl mode only
+c_visc: 0.125     # [-] used in cfl mode only

@@ -10,7 +10,7 @@ import numpy as np
 
 @dataclass(frozen=True)
 class SinField:
-    """``phi = sin(k x) cos(k y)`` (formulation §9.2)."""
+    """``phi = sin(k x) cos(k y)`` (docs/metrics.md §2.1)."""
 
     k: float = 2 * np.pi
     U: float = 1.0

@@ -1,4 +1,4 @@
-"""Taylor-Green vortex, exact solution (formulation.md §9.1.2; classical).
+"""Taylor-Green vortex, exact solution (docs/metrics.md §1; classical).
 
 ``F(t) = exp(-2 nu k^2 t)``;
 ``u = -U cos kx sin ky F``, ``v = U sin kx cos ky F``, ``p = -rho U^2 / 4 (cos 2kx + cos 2ky) F^2``.

@@ -1,5 +1,5 @@
 """``exact_operators``: SPH(1)/SPH(2) operators applied to the exact velocity at the particle
-positions (the kinematic surrogate, formulation §9.1.6). Writes the operator outputs the
+positions (the kinematic surrogate, docs/metrics.md §3.2). Writes the operator outputs the
 metrics read: ``grad_u`` (<grad u>(2)), ``grad1_u``, ``lap_u``, ``lap_ni_u``, ``hess_u`` (x).
 Runs on sample steps only unless the regularizer carries history (kalman: every step)."""
 

@@ -1,5 +1,5 @@
 """``layout``: neighbour search, geometry (A, L, grad~w, G, M) and the regularized solve
-operator, once per particle configuration (formulation §5.1 step 0)."""
+operator, once per particle configuration (docs/isph.md §2)."""
 
 from taichi_sph2.effects import register
 from taichi_sph2.effects.base import Effect

@@ -1,4 +1,4 @@
-"""``position_update``: ``r^{n+1} = r^n + dt u^{n+1}`` (formulation §5.1 step 7, Asai et al.
+"""``position_update``: ``r^{n+1} = r^n + dt u^{n+1}`` (docs/isph.md §6, Asai et al.
 2012 style), wrapped into the periodic box."""
 
 from taichi_sph2.effects import register

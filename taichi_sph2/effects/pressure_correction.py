@@ -1,5 +1,5 @@
-"""``pressure_correction``: ``u^{n+1} = u* - dt / rho <grad p^{n+1}>_(2)`` (formulation §5.1
-steps 5-6). Keeps <grad p>(2) for the metrics."""
+"""``pressure_correction``: ``u^{n+1} = u* - dt / rho <grad p^{n+1}>_(2)`` (docs/isph.md
+§5). Keeps <grad p>(2) for the metrics."""
 
 from taichi_sph2.effects import register
 from taichi_sph2.effects.base import Effect

@@ -1,5 +1,5 @@
 """``pressure_projection``: the pressure Poisson equation on the SPH(2) Laplacian
-(formulation §5.1 step 3-4, §5.2-5.3):
+(docs/isph.md §4):
 
     <lap p^{n+1}>_(2),i = rho / dt <div u*>_(2),i        (gamma_r = 0 for the periodic TG)
 

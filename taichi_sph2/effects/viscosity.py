@@ -1,5 +1,5 @@
 """``viscosity``: the viscous predictor ``u* = u^n + dt (nu <lap u^n>(2) + f)``
-(formulation §5.1 steps 1-2), the Laplacian being c . x per velocity component. Also keeps the
+(docs/isph.md §3), the Laplacian being c . x per velocity component. Also keeps the
 SPH(2) gradient and Hessian of u^n (field 0) for the metrics, which costs nothing extra."""
 
 from taichi_sph2.effects import register

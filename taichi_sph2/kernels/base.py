@@ -5,7 +5,7 @@ A kernel is radial, ``w(r, h) = sigma_d / h**d * f(q)`` with ``q = r / h`` and c
 and the NumPy reference operators) and once as a ``@ti.func`` (used inside Taichi kernels).
 ``h`` is always a run-time argument, so sweeping h/dx never recompiles a kernel.
 
-Sign convention (formulation.md §0): ``grad w_ij := -(dw/dr)(r_ij) r_ij / r_ij`` with
+Sign convention (docs/operators.md §1.2): ``grad w_ij := -(dw/dr)(r_ij) r_ij / r_ij`` with
 ``r_ij = r_j - r_i``; it points from i towards j.
 """
 

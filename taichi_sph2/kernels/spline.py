@@ -1,5 +1,5 @@
 """B-spline kernels: cubic (Monaghan & Lattanzio 1985, support 2h) and quintic
-(Morris, Fox & Zhu 1997, support 3h; normalisation as in formulation.md §1.1)."""
+(Morris, Fox & Zhu 1997, support 3h; normalisations in docs/operators.md §2)."""
 
 
 import numpy as np

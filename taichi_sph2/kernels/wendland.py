@@ -1,7 +1,7 @@
 """Wendland kernels (Wendland 1995, Adv. Comput. Math. 4, 389), support radius 2h.
 
 Normalisations as in Dehnen & Aly 2012 (MNRAS 425, 1068, Table 1) rewritten for support 2h;
-formulation.md §1.1 gives the C2 one. Verified by quadrature in ``tests/test_kernels.py``.
+docs/operators.md §2 lists them. Verified by quadrature in ``tests/test_kernels.py``.
 """
 
 
@@ -13,7 +13,7 @@ from taichi_sph2.kernels.base import SPHKernel, pi_norm
 
 @ti.data_oriented
 class WendlandC2(SPHKernel):
-    r"""Wendland C2, the default kernel (formulation.md §1.1).
+    r"""Wendland C2, the default kernel (docs/operators.md §2.2).
 
     .. math:: w = \alpha_d (1-q/2)^4 (1+2q),\quad 0\le q<2,\qquad
               \alpha_2 = \frac{7}{4\pi h^2},\ \alpha_3 = \frac{21}{16\pi h^3},

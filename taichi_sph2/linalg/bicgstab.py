@@ -1,5 +1,5 @@
 """Preconditioned BiCGSTAB (van der Vorst 1992) for the non-symmetric SPH(2) pressure matrix
-(formulation §5.3). Matrix-free: ``matvec`` is one pass over the particle pairs. NumPy vectors;
+(docs/isph.md §4.3). Matrix-free: ``matvec`` is one pass over the particle pairs. NumPy vectors;
 the history of relative residuals is returned for the per-step convergence record.
 
 Dot products use ``np.einsum`` rather than BLAS: a threaded OpenBLAS ``ddot`` competing with

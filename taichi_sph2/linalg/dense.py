@@ -1,7 +1,7 @@
 """Per-particle dense solves and symmetric eigenproblems as ``@ti.func``s.
 
 Taichi 1.7.4 solves only 2x2/3x3 systems (``ti.solve``) and inverts only up to 4x4, but the 3D
-moment matrix is 6x6 (taichi-hydra-notes §4.2). These routines work for any small n. They use
+moment matrix is 6x6 (docs/operators.md §8.2). These routines work for any small n. They use
 run-time loops over local matrices (dynamic indexing): fully unrolled 6x6 versions compiled
 10-50x slower (measured: 2.4 s vs 0.2 s for Gauss-Jordan, 4.0 s vs 0.7 s for Jacobi) for a
 run-time gain that does not matter next to the neighbour loops. Tested against NumPy in

@@ -1,4 +1,4 @@
-"""Operator error metrics of formulation.md §9.1.3 (definitions tagged [U10]: all reported).
+"""Operator error metrics of docs/metrics.md §4 (the paper gives no exact definitions: all are reported).
 
 Relative L2 over particles: ``ERR = sqrt(sum_i |a_i - b_i|^2 / sum_i |b_i|^2)``; per-particle
 errors normalised by the field's scale (``U k F`` for gradients, ``2 U k^2 F`` for the

@@ -1,4 +1,4 @@
-"""Metrics rows from a run's state against the scene's exact solution (formulation §9.1.3)."""
+"""Metrics rows from a run's state against the scene's exact solution (docs/metrics.md §4)."""
 
 import numpy as np
 
@@ -32,7 +32,7 @@ def operator_metrics(exact, x, t, state) -> tuple[dict, dict]:
 
 def flow_metrics(exact, x, t, u, p=None, grad_p=None, t_p=None, rho=1.0, area=4.0) -> dict:
     """Velocity/pressure errors, decay and energy; PySPH-compatible ``l1``, ``linf``, ``p_l1``
-    (peers.md §6: linf = |max|v| - U F| / U F; l1 = mean||v| - |v_e|| / mean|v_e|;
+    (docs/metrics.md §4.4: linf = |max|v| - U F| / U F; l1 = mean||v| - |v_e|| / mean|v_e|;
     p_l1 = mean|p - p_mean - p_e| / max|p_e|)."""
     u_ex = exact.velocity(x, t)
     speed, speed_ex = np.linalg.norm(u, axis=1), np.linalg.norm(u_ex, axis=1)

@@ -1,6 +1,6 @@
 """Quadratic monomials ``s(r)``, the unknown ordering of ``x`` and the trace selector ``c``.
 
-formulation.md §0 [S seed eqs. (1), (3)]: 2D ``s = (r1^2, r2^2, r1 r2)``,
+docs/operators.md §1.3 (the paper's eqs. (1), (3)): 2D ``s = (r1^2, r2^2, r1 r2)``,
 ``x = (phi_11, phi_22, 2 phi_12)``; 3D ``s = (r1^2, r2^2, r3^2, r1 r2, r2 r3, r3 r1)``,
 ``x = (phi_11, phi_22, phi_33, 2 phi_12, 2 phi_23, 2 phi_31)``. Then ``r^T (grad grad phi) r =
 s(r) . x`` and ``lap phi = c . x``. NumPy only (no Taichi), shared by the reference, the API
@@ -24,7 +24,7 @@ def trace_selector(dim: int) -> np.ndarray:
 
 
 def frobenius_weight(dim: int) -> np.ndarray:
-    """``Gamma_F`` diagonal: 1 on diagonal entries, 1/2 on mixed ones (formulation §6.5.3)."""
+    """``Gamma_F`` diagonal: 1 on diagonal entries, 1/2 on mixed ones (docs/regularizers.md §1.3)."""
     return np.array([1.0 if a == b else 0.5 for a, b in PAIRS[dim]])
 
 

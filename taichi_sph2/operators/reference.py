@@ -1,9 +1,9 @@
-"""Vectorised NumPy reference of formulation.md §§2-4 (the CPU oracle, §10).
+"""Vectorised NumPy reference of docs/operators.md §§4-6 (the CPU oracle, §8.4).
 
 Dense all-pairs, O(N^2) memory: meant for N up to a few thousand. It shares nothing with the
 Taichi engine except the kernel's NumPy shape functions (themselves checked by quadrature) and
-the monomial ordering. Also computes the lattice moment matrix ``H0`` (§6.4) and the
-continuum one (§1.4).
+the monomial ordering. Also computes the lattice moment matrix ``H0`` and the
+continuum one (docs/operators.md §5.4).
 """
 
 from functools import lru_cache
@@ -78,7 +78,7 @@ def _lattice_moment_matrix(dim: int, kernel: str, h_over_dx: float) -> np.ndarra
 
 
 def lattice_moment_matrix(dim: int, kernel: str, h_over_dx: float) -> np.ndarray:
-    """``H0``: M (3.3) at an interior node of a perfect square/cubic lattice (§6.4).
+    """``H0``: M at an interior node of a perfect square/cubic lattice (docs/operators.md §5.4).
 
     M is dimensionless, so it depends on ``h/dx`` and the kernel only. Cached.
     """
@@ -86,7 +86,7 @@ def lattice_moment_matrix(dim: int, kernel: str, h_over_dx: float) -> np.ndarray
 
 
 def continuum_moment_matrix(dim: int) -> np.ndarray:
-    """Isotropic limit ``M_c,(ab)(ce) = (d_ab d_ce + d_ac d_be + d_ae d_bc) / (d + 2)`` (§1.4),
+    """Isotropic limit ``M_c,(ab)(ce) = (d_ab d_ce + d_ac d_be + d_ae d_bc) / (d + 2)`` (§5.4),
     in the (s, x) basis; independent of the kernel (uses ``int w dV = 1``)."""
     from taichi_sph2.operators.monomials import PAIRS
 

@@ -12,7 +12,7 @@ import numpy as np
 from taichi_sph2 import runtime
 from taichi_sph2.operators.monomials import n_unknowns, trace_selector
 
-DEFAULT_CAPACITY = {2: 64, 3: 192}  # formulation.md §1.3 buffer sizes; grown on overflow
+DEFAULT_CAPACITY = {2: 64, 3: 192}  # docs/operators.md §3.3 buffer sizes; grown on overflow
 
 _cache: dict = {}
 
@@ -124,7 +124,7 @@ class Operators:
     particle serves every group); stateless runs allocate no such state. The pressure solve
     needs a solve operator linear in y: affine or data-driven regularizers are replaced there
     by ``ppe_regularizer`` (name, options); default the paper's memoryless rule
-    (``adaptive``, ``rule=paper``), formulation §7.4.4.
+    (``adaptive``, ``rule=paper``), docs/regularizers.md §1.4.
     """
 
     def __init__(self, dim, kernel, regularizer, regularizer_options, h, dx, domain,

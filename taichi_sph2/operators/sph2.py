@@ -1,6 +1,6 @@
 """The SPH(2) operator engine: Taichi kernels for geometry, the regularized solve and fields.
 
-Equations: see :mod:`taichi_sph2.operators` (formulation.md (2.1)-(4.1)). All per-particle
+Equations: see :mod:`taichi_sph2.operators` (docs/operators.md §§4-6). All per-particle
 arrays are passed as ndarray arguments (NumPy arrays or ``ti.ndarray``), so one compiled kernel
 serves every particle count and every arch; ``h`` and the regularizer's parameters are run-time
 arguments, so h/dx and lambda sweeps never recompile. Every sum is a per-particle gather over
@@ -42,7 +42,7 @@ class SPH2Engine:
 
     @ti.func
     def _s(self, r):
-        """Quadratic monomials s(r), formulation §0."""
+        """Quadratic monomials s(r), docs/operators.md §1.3."""
         return ti.Vector([r[ti.static(a)] * r[ti.static(b)] for a, b in ti.static(self.pairs)])
 
     @ti.func
@@ -87,7 +87,7 @@ class SPH2Engine:
             flag = 0
             if cnt < n:
                 flag |= F.FEW_NEIGHBORS
-            # (2.1) A_i = sum_j V_j grad w_ij (x) r_ij
+            # §4.1 A_i = sum_j V_j grad w_ij (x) r_ij
             A = ti.Matrix.zero(ti.f64, d, d)
             for k in range(cnt):
                 j = nbr[i, k]
@@ -95,7 +95,7 @@ class SPH2Engine:
                 A += V[j] * self._grad_w(r, h).outer_product(r)
             L = ti.Matrix.zero(ti.f64, d, d)
             rel = 0.0
-            if lam_A > 0.0:  # optional ridge on A (formulation §6.5.4): (A^T A + lam_A I)^-1 A^T
+            if lam_A > 0.0:  # optional ridge on A (docs/operators.md §4.2): (A^T A + lam_A I)^-1 A^T
                 L, rel = gauss_jordan(
                     A.transpose() @ A + lam_A * ti.Matrix.identity(ti.f64, d), A.transpose()
                 )
@@ -107,7 +107,7 @@ class SPH2Engine:
             if diagnostics != 0:  # kappa(A_i): a Jacobi eigensolve, skipped on non-sample steps
                 smin, smax = singular_value_range(A)
                 condA_out[i] = smax / smin if smin > 0.0 else ti.math.inf
-            # (2.3), (3.2), (3.3): G_i, omega_ij, S_i, T_i; M_i = S_i - T_i G_i^T
+            # §5.1-5.2: G_i, omega_ij, S_i, T_i; M_i = S_i - T_i G_i^T
             G = ti.Matrix.zero(ti.f64, n, d)
             S = ti.Matrix.zero(ti.f64, n, n)
             T = ti.Matrix.zero(ti.f64, n, d)
@@ -206,10 +206,10 @@ class SPH2Engine:
         lam_in: ti.types.ndarray(),
         stats_out: ti.types.ndarray(),
     ):
-        """Per field: (2.2) g1, (3.2) y, x = R y + b, (4.1) g2, lap = c.x, NI = c.y, SUM.
+        """Per field (docs/operators.md): g1 §4.2, y §5.1, x = R y + b, g2 §6.1, lap = c.x, NI = c.y, SUM.
 
         Data-driven regularizers (``reg.data_driven``: evidence, GCV) instead receive the
-        sufficient statistics of the over-determined per-neighbour system (formulation §8.1):
+        sufficient statistics of the over-determined per-neighbour system (docs/regularizers.md §1.6):
         ``Phi^T Phi = sum_j omega_ij a_ij a_ij^T``, ``Phi^T t = sum_j omega_ij t_ij a_ij``,
         ``t^T t = sum_j omega_ij t_ij^2`` with ``a_ij = s_ij - G_i r_ij``, ``t_ij = 2 e_ij``.
         Pooled ones (``reg.pooled``) also write them to ``stats_out[i, f]`` as
@@ -233,7 +233,7 @@ class SPH2Engine:
                     dphi = phi[j, f] - phi[i, f]
                     g1 += V[j] * dphi * self._vec3(gwt_in, i, k)
                     r = self._rij(x, i, j, bx)
-                    # classical SUM Laplacian (uncorrected grad w), formulation §3.5
+                    # classical SUM Laplacian (uncorrected grad w), docs/operators.md §6.4
                     lap_sum += 2.0 * V[j] * dphi * r.dot(self._grad_w(r, h)) / r.norm_sqr()
                 y = ti.Vector.zero(ti.f64, n)
                 PtP = ti.Matrix.zero(ti.f64, n, n)
@@ -282,7 +282,7 @@ class SPH2Engine:
                 ni_out[i, f] = c.dot(y)
                 sum_out[i, f] = lap_sum
 
-    # -- the pressure Poisson matrix, matrix-free (formulation §5.2) -------------------------
+    # -- the pressure Poisson matrix, matrix-free (docs/isph.md §4.2) -------------------------
     @ti.kernel
     def laplacian_coefficients(
         self,
@@ -302,8 +302,8 @@ class SPH2Engine:
         """Pair coefficients of ``<lap p>_i = sum_j a_ij (p_j - p_i)``; ``diag_i = -sum_j a_ij``.
 
         * ``kind = "sph2"``: ``a_ij = (R_i^T c) . b_ij``, ``b_ij = 2 (omega_ij s_ij - V_j T_i grad~w_ij)``
-          (formulation (5.2)-(5.3)), the SPH(2) Laplacian with the regularized solve operator;
-        * ``kind = "classical"``: ``a_ij = 2 V_j r_ij . grad w_ij / r_ij^2`` (§3.5), always >= 0
+          (docs/isph.md §4.2), the SPH(2) Laplacian with the regularized solve operator;
+        * ``kind = "classical"``: ``a_ij = 2 V_j r_ij . grad w_ij / r_ij^2`` (docs/operators.md §6.4), always >= 0
           (an M-matrix), not consistent on disorder.
         """
         d = ti.static(self.dim)
@@ -367,7 +367,7 @@ class SPH2Engine:
         cap: ti.f64,
         out: ti.types.ndarray(),
     ):
-        """PS-A particle shifting (Asai-group LS-SPH code, formulation §5.5):
+        """PS-A particle shifting (Asai-group LS-SPH code, docs/isph.md §7):
         ``dr_i = -coef sum_j V_j [1 + R (w_ij / w(dx))^n] grad w_ij``, |dr_i| <= cap,
         with ``coef = C_PS U_max dt h``."""
         bx = self._box(box)

@@ -1,6 +1,6 @@
 """Open or periodic box per axis, minimum-image displacement and wrap.
 
-Convention (formulation.md §0): relative vectors are ``r_ij = r_j - r_i``. On a periodic axis of
+Convention (docs/operators.md §1.1): relative vectors are ``r_ij = r_j - r_i``. On a periodic axis of
 length ``L`` the minimum image is ``d - L * round(d / L)``. The box is encoded as a length-3
 array ``box`` of periodic lengths, ``0`` for an open axis (unused entries are 0), and is always
 passed to kernels as an argument, never baked in.

@@ -16,7 +16,7 @@ def lattice(n_per_axis, dx: float, lower=None) -> np.ndarray:
 
 
 def perturbed_lattice(n_per_axis, dx: float, eps: float, seed: int = 0, lower=None) -> np.ndarray:
-    """Lattice perturbed by ``eps * dx * xi`` with ``xi ~ U[-1/2, 1/2]^d`` (formulation.md §9.2)."""
+    """Lattice perturbed by ``eps * dx * xi`` with ``xi ~ U[-1/2, 1/2]^d`` (docs/metrics.md §3.1)."""
     x = lattice(n_per_axis, dx, lower)
     rng = np.random.default_rng(seed)
     return x + eps * dx * rng.uniform(-0.5, 0.5, size=x.shape)

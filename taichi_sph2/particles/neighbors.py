@@ -6,7 +6,7 @@
   let a particle see two images of one neighbour, so it is rejected.
 * The count/scatter pass is serialised (``ti.loop_config(serialize=True)``): it is O(N), makes
   the in-cell order ascending in particle index, and so makes every sum deterministic. Taichi's
-  ``PrefixSumExecutor`` does not run on CPU (taichi-hydra-notes §4.3).
+  ``PrefixSumExecutor`` does not run on CPU (docs/operators.md §8.3).
 * Each list holds at most ``capacity`` entries; ``count`` records the **true** number of
   neighbours. An overflow is never silent: :meth:`CellList.build` grows the capacity and
   re-queries (``on_overflow="grow"``, the default) or raises :class:`NeighborOverflowError`.

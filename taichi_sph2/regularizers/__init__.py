@@ -1,4 +1,4 @@
-"""Regularizers of the moment-matrix inverse problem, one file per method (formulation.md §6-8).
+"""Regularizers of the moment-matrix inverse problem, one file per method (docs/regularizers.md).
 
 ``make_regularizer(name, dim, **options)`` is the registry used by the API and the config.
 

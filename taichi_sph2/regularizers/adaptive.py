@@ -1,16 +1,16 @@
 """``adaptive``: the paper's lambda from the operator perturbation (seed eqs. (6)-(9)).
 
 ``y = H0 x + eps*``, ``eps* = dH x``, ``dH = H_i - H0``. With ``E[x x^T] = alpha^-1 I`` the
-expected noise is ``alpha^-1 ||dH||_F^2``; matching ``n beta^-1`` gives (formulation (6.2))
+expected noise is ``alpha^-1 ||dH||_F^2``; matching ``n beta^-1`` gives (docs/regularizers.md §4.2)
 
     lam_i = alpha / beta = kappa_lambda * ||H_i - H0||_F^2 / n,   clamped to [lam_min, lam_max].
 
 ``kappa_lambda = 1`` is the "entries" reading of eq. (9) (dim(dH) = n^2, the trace-exact
-route, default); ``kappa_lambda = n`` is the "bound" reading (dim(dH) = n). [U5 in the
-formulation's uncertainty register.] The solve is the Tikhonov form with the corrected MAP
-formula (§6.2: the seed's eq. (5) misses a factor beta, which cancels in lam = alpha/beta).
+route, default); ``kappa_lambda = n`` is the "bound" reading (dim(dH) = n). [An open choice,
+docs/index.md §4.] The solve is the Tikhonov form with the corrected MAP
+formula (docs/regularizers.md §1.5: the seed's eq. (5) misses a factor beta, which cancels in lam = alpha/beta).
 ``H0`` is the lattice operator (run's kernel, h and dx; default) or the continuum one
-(rotation invariant, §6.5.2) -- chosen by ``h0`` and supplied by the caller.
+(rotation invariant, docs/regularizers.md §4.5) -- chosen by ``h0`` and supplied by the caller.
 """
 
 import numpy as np

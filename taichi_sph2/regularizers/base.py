@@ -1,4 +1,4 @@
-"""The regularizer slot of the second-derivative solve (formulation.md §3.4 step 3, §6).
+"""The regularizer slot of the second-derivative solve (docs/regularizers.md §1).
 
 A regularizer is a policy object injected into :class:`~taichi_sph2.operators.sph2.SPH2Engine`
 and selected at compile time (``ti.template()``). It turns the per-particle moment matrix
@@ -14,8 +14,8 @@ stateful policies (Kalman) read or write.
 Shared options (their Hydra keys are the same):
 
 * ``gamma``: ``identity`` or ``frobenius`` (``Gamma_F = diag(1, 1, 1/2)``, rotation-consistent
-  prior for the factor-2 mixed unknowns, formulation §6.5.3);
-* ``prior``: ``zero`` (x_bar = 0, the paper) or ``operator`` (x_bar = H0^-1 y, §6.5.1 fix R3).
+  prior for the factor-2 mixed unknowns, docs/regularizers.md §1.3);
+* ``prior``: ``zero`` (x_bar = 0, the paper) or ``operator`` (x_bar = H0^-1 y, docs/regularizers.md §4.4).
 """
 
 import numpy as np
@@ -69,10 +69,10 @@ PRIORS = ("zero", "operator")
 
 
 class RidgeFamily(Regularizer):
-    """Shared Tikhonov machinery (formulation (6.1)):
+    """Shared Tikhonov machinery (docs/regularizers.md §1.2):
     ``x = (H^T H + lam Gamma)^-1 (H^T y + lam Gamma x_bar)`` with ``x_bar = P y``, i.e.
     ``R = (H^T H + lam Gamma)^-1 (H^T + lam Gamma P)``, ``P = 0`` or ``H0^-1``.
-    It is linear in y for both priors (the pressure solve needs that, §5.2)."""
+    It is linear in y for both priors (the pressure solve needs that, docs/isph.md §4.2)."""
 
     def __init__(self, dim: int, gamma: str = "identity", prior: str = "zero"):
         super().__init__(dim)
@@ -121,8 +121,8 @@ def check_options(name: str, options: dict, allowed: tuple[str, ...]) -> None:
 
 class DataDriven(Regularizer):
     """Base of the per-field, data-driven regularizers (evidence, GCV): they choose lambda from
-    the over-determined per-neighbour system in ``solve_data``. Being nonlinear in y, they give
-    the full inverse as their linear solve operator (used by the pressure solve)."""
+    the over-determined per-neighbour system in ``solve_data``. Being nonlinear in y, they are
+    replaced inside the pressure solve by the service's linear substitute (docs/regularizers.md §1.4)."""
 
     data_driven = True
 

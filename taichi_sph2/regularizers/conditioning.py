@@ -19,8 +19,8 @@ tau^2 / 4 which gives the formula above):
 
 A low threshold leaves stencils that are disordered but well-posed alone (late times of the
 Taylor-Green vortex), a strength above tau^2/4 still damps the breakdown, where sigma_min
-collapses by orders of magnitude (issue #9 study, docs/automatic_regularizer.md). The default prior is the operator prior x_bar = H0^-1 y (formulation
-§6.5.1), so the shrinkage goes towards the lattice operator, not towards a zero Hessian.
+collapses by orders of magnitude (issue #9 study, docs/automatic_regularizer.md). The default prior is the operator prior x_bar = H0^-1 y (docs/regularizers.md
+§4.4), so the shrinkage goes towards the lattice operator, not towards a zero Hessian.
 Linear in y. Limits (tested): lam = 0 on the lattice; lam -> (tau sigma_0)^2 / 4 on singular M.
 """
 

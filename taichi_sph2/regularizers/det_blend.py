@@ -1,7 +1,7 @@
 """``det_blend``: the SPHinXsys-style determinant blend, towards the lattice operator.
 
 SPHinXsys (``hessian_correction_ck.hpp``) blends ``(M^T M + eps I)^-1 M^T`` with the identity
-using ``w = det^2 / (det^2 + max(alpha - det^2, 0))``. Here (formulation §8.3) the blend goes
+using ``w = det^2 / (det^2 + max(alpha - det^2, 0))``. Here (docs/regularizers.md §7) the blend goes
 towards ``H0^-1`` instead (since ``H0 != I``) and the determinant is taken relative to the
 lattice, ``det_rel = det(M_i) / det(H0)``, so ``w = 1`` (inactive) on the lattice for any
 ``alpha <= 1``:

@@ -1,5 +1,5 @@
 """``evidence``: empirical-Bayes (evidence maximisation) on the over-determined per-neighbour
-form (formulation.md §8.1; Bishop PRML §3.5).
+form (docs/regularizers.md §8; Bishop PRML §3.5).
 
 Per particle and field, the rows ``a_ij = s_ij - G_i r_ij`` with data ``t_ij = 2 e_ij`` and
 weights ``omega_ij`` (exact for quadratics: ``t_ij = a_ij . x``). With
@@ -9,8 +9,8 @@ weights ``omega_ij`` (exact for quadratics: ``t_ij = a_ij . x``). With
     alpha <- gamma / m^T m,   beta <- (N_i - gamma) / ||t - Phi m||^2,
 
 and return ``x = V m``, ``lam = alpha / beta`` (clamped to [lam_min, lam_max]). Exact data give
-a zero residual, beta -> inf and lam -> 0. Nonlinear in y: inside a pressure solve the linear
-full inverse is used instead (``operator``).
+a zero residual, beta -> inf and lam -> 0. Nonlinear in y: inside a pressure solve the operators
+service substitutes the paper's memoryless rule (docs/regularizers.md §1.4).
 """
 
 import numpy as np

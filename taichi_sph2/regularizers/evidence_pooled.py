@@ -1,5 +1,5 @@
 """``evidence_pooled``: evidence maximisation with hyperparameters shared by all particles
-(issue #9 candidate; formulation.md §8.1, Bishop PRML §3.5).
+(issue #9 candidate; docs/regularizers.md §9, Bishop PRML §3.5).
 
 ``evidence`` fits (alpha, beta) per particle from its own ~20 neighbour equations, which is
 noisy: at the breakdown of the kinematic TGV a few particles get lambda ~ 0 and the error

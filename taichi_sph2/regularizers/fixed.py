@@ -1,5 +1,5 @@
 """``fixed``: ridge with one lambda for every particle (the Matsunaga-Koshizuka-style baseline,
-formulation.md §6.1, §6.6), swept over a log grid.
+docs/regularizers.md §3), swept over a log grid.
 
 * ``form = "tikhonov"`` (primary, what the seed's eq. (5) implies):
   ``x = (H^T H + lam Gamma)^-1 (H^T y + lam Gamma x_bar)``;

@@ -1,5 +1,5 @@
 """``gcv``: generalised cross-validation on the over-determined per-neighbour form
-(formulation.md §8.2; Golub, Heath & Wahba 1979).
+(docs/regularizers.md §10; Golub, Heath & Wahba 1979).
 
 With the rows of :mod:`~taichi_sph2.regularizers.evidence` (``Phi^T Phi = V diag(l) V^T``,
 ``z = V^T Phi^T t``, N_i rows), the ridge solution is ``x_lam,k = z_k / (l_k + lam)`` and
@@ -8,7 +8,7 @@ With the rows of :mod:`~taichi_sph2.regularizers.evidence` (``Phi^T Phi = V diag
 
 minimised over ``n_grid`` log-spaced values in [lam_min, lam_max]. The square (N = n) system
 makes GCV degenerate, hence the over-determined form. Nonlinear in y: inside a pressure solve
-the full inverse is used (``operator``).
+the operators service substitutes the paper's memoryless rule (docs/regularizers.md §1.4).
 """
 
 import numpy as np

@@ -11,7 +11,8 @@ is disordered but well-posed, yet fails badly at the breakdown. So, per particle
                                     lam = strength sigma_0^2 (1 - sigma_min^2 / (tau sigma_0)^2)
     otherwise:                      the GCV ridge of the per-neighbour system.
 
-Nonlinear in y (GCV): inside the pressure solve the conditioning operator is used everywhere.
+Nonlinear in y (GCV): inside the pressure solve the operators service substitutes the paper's
+memoryless rule (docs/regularizers.md §1.4).
 """
 
 import numpy as np

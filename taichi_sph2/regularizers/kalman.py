@@ -1,7 +1,7 @@
-"""``kalman``: the seed appendix's local-level state-space model (formulation.md §7).
+"""``kalman``: the seed appendix's local-level state-space model (docs/regularizers.md §5).
 
 Per particle (Lagrangian label) and per field: ``x_k = x_{k-1} + w_k``, ``w_k ~ N(0, Q)``;
-``y_k = H_k x_k + eps_k``, ``eps_k ~ N(0, r_k I)``. Covariance-form filter (§7.2):
+``y_k = H_k x_k + eps_k``, ``eps_k ~ N(0, r_k I)``. Covariance-form filter (docs/regularizers.md §5.2):
 
     P^- = P_{k-1} + Q,   S = H P^- H^T + r_k I,   K = P^- H^T S^-1,
     x_k = x^- + K (y_k - H x^-) = K y_k + (I - K H) x^-,
@@ -9,19 +9,19 @@ Per particle (Lagrangian label) and per field: ``x_k = x_{k-1} + w_k``, ``w_k ~ 
 
 The update is affine in y: the engine's solve operator is ``R_i = K_i`` and the offset is
 ``b_ik = (I - K_i H_i) x^-_ik``. P does not depend on the data, so one P per particle serves
-every field; the mean is per field. Initialisation (§7.3): the first call returns the full
+every field; the mean is per field. Initialisation (docs/regularizers.md §5.5): the first call returns the full
 inverse and sets ``P_0 = p0 I``.
 
 Variants (``variant``):
 
 * ``literal`` (the seed): ``Q = alpha^-1 I`` and ``r_k = alpha^-1 ||dH_k||_F^2 / n``. Pitfall
-  §7.4.1: the gain then depends on ``||dH||^2 / n`` only and the filter is nearly memoryless.
+  (docs/regularizers.md §5.3): the gain then depends on ``||dH||^2 / n`` only and the filter is nearly memoryless.
 * ``decoupled`` (recommended): ``Q = q dt Gamma_F^-1`` and ``r_k = prior_var ||dH_k||_F^2 / n``;
   Q scales with dt. With a small P_0 the gain depends on Q and R only through their ratio,
   ``q dt / prior_var``, so the two are one parameter. The default ``prior_var = 0.01``
   (``q = 1``) comes from the issue #9 oracle study (docs/automatic_regularizer.md): it stays
   within 1.14x of the best fixed lambda at every output time on the kinematic family, where
-  the formulation's "prior variance of the Hessian" reading (~100 for k = pi) trusted the
+  the design notes' "prior variance of the Hessian" reading (~100 for k = pi) trusted the
   prediction far too much and lagged the evolving Hessian.
 
 Conditioning gate (``tau``, default 0.3; ``tau = inf`` turns it off): ``r_k`` is multiplied by

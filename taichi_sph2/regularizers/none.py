@@ -1,4 +1,4 @@
-"""``none``: the direct full-inverse solve, ``x_i = M_i^-1 y_i`` (formulation.md §3.1, FI).
+"""``none``: the direct full-inverse solve, ``x_i = M_i^-1 y_i`` (docs/operators.md §5.3, FI).
 
 The reference every other regularizer is compared with. Exact for quadratic fields on any
 layout where M_i is invertible; where it is singular the lattice operator H0^-1 is used and the

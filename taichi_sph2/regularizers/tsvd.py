@@ -1,4 +1,4 @@
-"""``tsvd``: truncated SVD with a condition-number cap relative to the lattice (formulation §8.3).
+"""``tsvd``: truncated SVD with a condition-number cap relative to the lattice (docs/regularizers.md §6).
 
 ``x = sum_{sigma_m >= sigma_1 / kappa_max} sigma_m^-1 (u_m . y) v_m``, computed as
 ``R = V diag(1/sigma_m^2 if kept else 0) V^T H^T`` from the eigen-decomposition of ``H^T H``.

@@ -1,5 +1,5 @@
 """``static_disorder``: a frozen n x n lattice on the periodic unit square perturbed by
-``eps dx U[-1/2, 1/2]^2`` (seeded) and an analytic field (formulation §9.2): one evaluation at
+``eps dx U[-1/2, 1/2]^2`` (seeded) and an analytic field (docs/metrics.md §3.1): one evaluation at
 t = 0 for operator studies and convergence sweeps (``scene.n=20,40,80``)."""
 
 import numpy as np

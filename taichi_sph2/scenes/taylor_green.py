@@ -1,5 +1,5 @@
-"""Taylor-Green scenes (formulation.md §9.1): ``taylor_green`` (dynamic ISPH, the paper's
-experiment) and ``taylor_green_kinematic`` (exact advection, §9.1.6). Both start from the
+"""Taylor-Green scenes (docs/isph.md §10): ``taylor_green`` (dynamic ISPH, the paper's
+experiment) and ``taylor_green_kinematic`` (exact advection, docs/metrics.md §3.2). Both start from the
 cell-centred lattice ``x_i = -1 + (i + 1/2) dx`` on the periodic box [-1, 1]^2 with
 ``V = dx^2``; the velocity starts exact, the pressure from the exact field at t = 0."""
 

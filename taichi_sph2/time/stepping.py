@@ -1,4 +1,4 @@
-"""Time-step policy: fixed dt (the TG default 1e-3 s, formulation §5.4) or CFL/viscous limited,
+"""Time-step policy: fixed dt (the TG default 1e-3 s, docs/isph.md §9) or CFL/viscous limited,
 ``dt <= min(C_cfl h / U_max, C_visc h^2 / nu)``, rounded down so that whole steps reach t_end."""
 
 import math
