@@ -42,3 +42,12 @@ TINY_ERR_MAX = 0.2
 #: ... and each regularizer within 1.5x of the full inverse on the same well-conditioned
 #: layout (observed <= 1.37x: adaptive_paper's mixed Hessian term on the static layout).
 TINY_RATIO = 1.5
+
+#: Golden outputs (tests/golden/, written by scripts/make_golden.py before the redesign of
+#: issue #15): on one machine a refactor that keeps every sum in its order reproduces them
+#: bit for bit (`make_golden.py --check` says so). 1e-12 relative admits only the last-bit
+#: differences another CPU or compiler of the same arch may give; a reordered pair sum shows
+#: as ~1e-13 in the operators but ~1e-8 in the pressure (the Krylov solve stops at rtol 1e-8),
+#: and any real change of numerics is far larger.
+GOLDEN_REL = 1e-12
+GOLDEN_ABS = 1e-14
