@@ -31,9 +31,9 @@ from taichi_sph2.regularizers import REGULARIZERS  # noqa: E402
 SCENES = ("static_disorder", "taylor_green", "taylor_green_kinematic", "taylor_green_shifted")
 REGS = sorted(REGULARIZERS) + ["adaptive_paper", "kalman_ungated"]
 API_REGS = sorted(REGULARIZERS)
-#: fails to compile before the redesign: det_blend's determinant of the 6x6 moment matrix
-#: (Taichi's Matrix.determinant supports n <= 4)
-KNOWN_BROKEN = {(3, "det_blend")}
+#: cases that do not run (none since 3D det_blend takes its 6x6 determinant from pivots,
+#: issue #15; its golden file was written then, alone)
+KNOWN_BROKEN: set = set()
 FIELDS = ("gradient1", "gradient2", "hessian", "laplacian", "laplacian_ni", "cond", "lam",
           "lam_fields", "dH", "flags", "n_neighbors", "M")
 

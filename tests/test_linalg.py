@@ -55,3 +55,24 @@ def test_singular_matrix_reports_zero_pivot():
     _kernel(3)(A, B, X, rel, ev, sv)
     assert rel[0] == 0.0
     assert np.all(np.isfinite(X))
+
+
+@pytest.mark.parametrize("n", [3, 6])
+def test_determinant_matches_numpy_beyond_taichis_4x4_limit(n, rng):
+    """``determinant`` (product of the pivots) for the 3D 6x6 moment matrix, singular included."""
+    from taichi_sph2.linalg.dense import determinant
+
+    @ti.kernel
+    def run(A: ti.types.ndarray(), out: ti.types.ndarray()):
+        for i in range(A.shape[0]):
+            out[i] = determinant(ti.Matrix([[A[i, r, c] for c in ti.static(range(n))]
+                                            for r in ti.static(range(n))]))
+
+    A = rng.normal(size=(100, n, n))
+    A[0] = 0.0
+    A[1, -1] = A[1, 0]  # rank-deficient
+    out = np.zeros(100)
+    run(A, out)
+    ref = np.linalg.det(A)
+    assert np.abs(out - ref).max() < LINALG_REL * np.abs(ref).max()
+    assert out[0] == 0.0 and abs(out[1]) < LINALG_REL

@@ -196,3 +196,78 @@ def test_import_does_not_initialise_taichi():
         "assert 'taichi' not in sys.modules, 'importing taichi_sph2 imported taichi'\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def _import_graph():
+    """Edges between the units below taichi_sph2 (subpackages and modules), from every import
+    statement, function-level ones included."""
+    import ast
+    from pathlib import Path
+
+    root = Path(taichi_sph2.__file__).parent
+    units = {p.stem for p in root.glob("*.py")} | {p.parent.name for p in root.glob("*/__init__.py")}
+    units -= {"__init__", "__main__"}
+
+    def unit(mod):
+        parts = mod.split(".")
+        return parts[1] if len(parts) > 1 and parts[0] == "taichi_sph2" and parts[1] in units else None
+
+    graph = {u: set() for u in units}
+    for p in root.rglob("*.py"):
+        src = p.relative_to(root).parts[0].removesuffix(".py")
+        if src not in units:
+            continue
+        for node in ast.walk(ast.parse(p.read_text())):
+            mods = []
+            if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                mods = [node.module] + [f"{node.module}.{a.name}" for a in node.names]
+            elif isinstance(node, ast.Import):
+                mods = [a.name for a in node.names]
+            graph[src] |= {d for d in map(unit, mods) if d and d != src}
+    return graph
+
+
+def test_no_package_level_import_cycle_and_flags_monomials_below_both():
+    """operators uses regularizers, so regularizers must not import operators (its flags and
+    monomials are leaf modules below both, docs/operators.md §8)."""
+    graph = _import_graph()
+    assert "operators" not in graph["regularizers"] and "regularizers" in graph["operators"]
+    assert graph["flags"] == set() and graph["monomials"] == set()
+    state = {}
+
+    def visit(u, path):
+        state[u] = "open"
+        for v in graph[u]:
+            assert state.get(v) != "open", f"import cycle: {' -> '.join(path + [v])}"
+            if v not in state:
+                visit(v, path + [v])
+        state[u] = "done"
+
+    for u in graph:
+        if u not in state:
+            visit(u, [u])
+
+
+def test_3d_ppe_matrix_is_the_operators_laplacian_and_shifting_is_bounded():
+    """Through Operators(3, ...) and the effects' kernels: the matrix-free PPE row sum_j a_ij (p_j - p_i) equals the
+    SPH(2) Laplacian c . R y of the same field for a linear regularizer (docs/isph.md §4.2),
+    its rows sum to zero, and the shifting displacement respects its cap (docs/isph.md §7)."""
+    from taichi_sph2.effects.pressure_projection import PressureMatrix
+    from taichi_sph2.effects.shifting import displacement
+    from taichi_sph2.operators.service import Operators
+
+    n, dx = 8, 1.0 / 8
+    dom = Domain.from_box(3, [1.0] * 3)
+    x = dom.wrap(perturbed_lattice([n] * 3, dx, 0.3, seed=11))
+    V = np.full(len(x), dx**3)
+    p = np.sin(2 * np.pi * x[:, 0]) * np.cos(2 * np.pi * x[:, 2])
+    ops = Operators(3, "wendland_c2", "fixed", {"lam": 1e-6}, 1.2 * dx, dx, dom)
+    ops.update(x, V)
+    lap = ops.apply(p)["lap"][:, 0]
+    ppe = PressureMatrix(ops)
+    a, diag = ppe.coefficients()
+    assert np.allclose(diag, -a.sum(axis=1), rtol=0, atol=EXACT_REL * np.abs(diag).max())
+    assert np.abs(ppe.apply(p) - lap).max() < EXACT_REL * np.abs(lap).max()
+    dr = displacement(ops, coef=10.0, R_ps=0.2, n_ps=4.0, cap=0.2 * ops.h)
+    assert dr.shape == x.shape and np.all(np.linalg.norm(dr, axis=1) <= 0.2 * ops.h * (1 + 1e-12))
+    assert np.linalg.norm(dr, axis=1).max() > 0.0

@@ -327,27 +327,18 @@ def test_kalman_conditioning_gate_limits(disordered):
 def test_pooled_evidence_is_per_particle_evidence_for_one_particle_and_shares_lambda(disordered):
     """``evidence_pooled`` on one particle's statistics is ``evidence`` for that particle (same
     fixed point); on all particles one lambda per field, exact on quadratics, larger on noise."""
-    from taichi_sph2.operators.service import compute_fields, compute_layout, engine_for, lattice_operator
+    from taichi_sph2.operators.service import Operators
     from taichi_sph2.particles.domain import Domain as D
 
-    reg = make_regularizer("evidence_pooled", 2)
     rng = np.random.default_rng(4)
     Q = np.array([[1.0, 0.3], [0.3, -2.0]])
     c = disordered - 0.5
     quad = 0.5 * np.einsum("ia,ab,ib->i", c, Q, c)
     phi = np.stack([_field(disordered), quad, quad + 1e-3 * rng.normal(size=len(quad))], 1)
-    engine, cells = engine_for(2, "wendland_c2")
-    dom = D.from_box(2, [1.0, 1.0])
-    nl = cells.build(disordered, engine.kernel.support_radius(H), dom, 64)
-    H0, H0inv = lattice_operator(reg, 2, "wendland_c2", H / DX)
-    V = np.full(len(disordered), DX**2)
-    lay = compute_layout(engine, reg, disordered, V, H, 0.0, dom, nl, H0, H0inv)
-    stats = np.zeros((len(disordered), 3, 3 * 3 + 3 + 2))
-    engine.fields(reg, reg.params(), disordered, V, nl.nbr, nl.count, dom.box_array(), H,
-                  lay["gwt"], lay["G"], lay["R"], np.zeros((len(disordered), 3, 3)), phi,
-                  *[np.zeros(s) for s in ((len(disordered), 3, 2), (len(disordered), 3, 3),
-                                          (len(disordered), 3, 3), (len(disordered), 3, 2))],
-                  *[np.zeros((len(disordered), 3)) for _ in range(4)], lay["lam"], stats)
+    ops = Operators(2, "wendland_c2", "evidence_pooled", {}, H, DX, D.from_box(2, [1.0, 1.0]))
+    reg = ops.reg
+    ops.update(disordered, np.full(len(disordered), DX**2))
+    stats = ops.apply(phi)["stats"]  # what the pooled policy received from the kernel
     single = _run(disordered, "evidence", values=phi)
     for i in (5, 100, 333):
         x1, lam1 = reg.pool(stats[i:i + 1])
@@ -361,3 +352,104 @@ def test_pooled_evidence_is_per_particle_evidence_for_one_particle_and_shares_la
     assert pooled.lam_fields[0, 2] > 100 * max(pooled.lam_fields[0, 1], 1e-12)
     # the reported operators are consistent with the pooled x: lap = trace of the Hessian
     assert np.allclose(pooled.laplacian, np.trace(pooled.hessian, axis1=1, axis2=2), rtol=1e-12)
+
+
+def test_det_blend_runs_in_3d_and_follows_its_formula():
+    """3D det_blend (6x6 M: Taichi's cofactor determinant stops at 4x4): lam_i = 1 - w_i with
+    w = d^2 / (d^2 + max(alpha - d^2, 0)), d = det(M_i) / det(H0) (docs/regularizers.md §7)."""
+    n, dx = 7, 1.0 / 7
+    x = Domain.from_box(3, [1, 1, 1]).wrap(perturbed_lattice([n] * 3, dx, 0.3, seed=5))
+    alpha = 0.9  # above det_rel^2 (0.75 ... 1) at some particles: the blend acts there
+    r = taichi_sph2.evaluate_operators(x, np.sin(2 * np.pi * x[:, 0]), np.full(len(x), dx**3),
+                                       1.2 * dx, box=[1, 1, 1], regularizer="det_blend",
+                                       regularizer_options={"alpha": alpha})
+    d2 = (np.linalg.det(r.M) / np.linalg.det(r.H0)) ** 2
+    w = d2 / (d2 + np.maximum(alpha - d2, 0.0))
+    assert np.all(np.isfinite(r.laplacian)) and (w < 1).any()
+    assert np.allclose(r.lam, 1.0 - w, rtol=0, atol=1e-9)
+
+
+def test_operators_pass_the_run_dt_to_a_policy_with_a_dt_option_unless_set():
+    """Kalman's Q = q dt takes the run's step from Operators(dt=...); an explicit option wins,
+    and a policy without a dt option is left alone."""
+    from taichi_sph2.operators.service import Operators
+
+    dom = Domain.from_box(2, [1.0, 1.0])
+    args = ("wendland_c2",)
+    assert Operators(2, *args, "kalman", {}, H, DX, dom, dt=2.5e-3).reg.dt == 2.5e-3
+    assert Operators(2, *args, "kalman", {"dt": 1e-2}, H, DX, dom, dt=2.5e-3).reg.dt == 1e-2
+    assert Operators(2, *args, "adaptive", {"rule": "kalman"}, H, DX, dom, dt=4e-3).reg.dt == 4e-3
+    assert not hasattr(Operators(2, *args, "fixed", {}, H, DX, dom, dt=1e-3).reg, "dt")
+
+
+def test_stateful_policy_owns_its_history_through_permute_and_checkpoint(disordered):
+    """The Kalman policy keeps P and the means: a run whose particles are reordered between
+    steps gives the reordered result of the same run unpermuted, and checkpoint/restore
+    (the API's state) continues it exactly."""
+    from taichi_sph2.operators.service import Operators
+
+    dom = Domain.from_box(2, [1.0, 1.0])
+    V = np.full(len(disordered), DX**2)
+    u = _field(disordered)
+    perm = np.random.default_rng(7).permutation(len(disordered))
+
+    def two_steps(permute):
+        ops = Operators(2, "wendland_c2", "kalman", {"tau": np.inf}, H, DX, dom)
+        ops.update(disordered, V)
+        ops.apply(u, group="u")
+        x, v = disordered, u
+        if permute:
+            ops.permute(perm)
+            x, v = disordered[perm], u[perm]
+        ops.update(x, V)
+        return ops, ops.apply(v, group="u")["x"]
+
+    ref_ops, ref = two_steps(False)
+    ops, out = two_steps(True)
+    assert np.allclose(out, ref[perm], rtol=0, atol=1e-12 * np.abs(ref).max())
+    assert ops.allocated_state() == ["kalman.P", "kalman.mean[u]"]
+    state = ref_ops.reg.checkpoint(np.arange(len(disordered)), "u")
+    fresh = Operators(2, "wendland_c2", "kalman", {"tau": np.inf}, H, DX, dom)
+    fresh.reg.restore(state, perm, 1, "u")  # rows follow the ids
+    assert np.array_equal(fresh.reg.P, ref_ops.reg.P[perm])
+    assert np.array_equal(fresh.reg.means["u"], ref_ops.reg.means["u"][perm])
+
+
+def test_compile_time_attributes_key_the_compiled_policy():
+    """Two policies that differ in any compile-time attribute get distinct compiled kernels
+    (a key missing an attribute handed the kernel the first instance seen); run-time
+    parameters share one; a run-time attribute read as a compile-time constant fails to
+    compile instead of baking in the first value."""
+    import taichi as ti
+
+    from taichi_sph2.operators.service import Operators
+    from taichi_sph2.regularizers.none import NoRegularization
+
+    @ti.data_oriented
+    class Scaled(NoRegularization):  # R = scale * M^-1: ``scale`` is compile-time
+        def __init__(self, dim, scale):
+            super().__init__(dim)
+            self.scale = float(scale)
+
+        @ti.func
+        def solve(self, M, H0, H0inv, p: ti.template()):
+            R, singular = self.direct(M, H0inv)
+            return self.scale * R, 0.0, singular
+
+    @ti.data_oriented
+    class Leaky(Scaled):  # the same, but ``scale`` declared run-time and still read as a constant
+        runtime_attrs = ("scale",)
+
+    dom = Domain.from_box(2, [1.0, 1.0])
+    x = dom.wrap(perturbed_lattice([12, 12], 1.0 / 12, 0.3, seed=1))
+    V = np.full(len(x), 1.0 / 144)
+
+    def lap(reg):
+        ops = Operators(2, "wendland_c2", reg, None, 1.2 / 12, 1.0 / 12, dom)
+        ops.update(x, V)
+        return ops.apply(np.sin(6 * x[:, 0]))["lap"][:, 0]
+
+    one, two = lap(Scaled(2, 1.0)), lap(Scaled(2, 2.0))
+    assert np.allclose(two, 2.0 * one, rtol=1e-12, atol=0)
+    with pytest.raises(Exception):
+        lap(Leaky(2, 3.0))

@@ -15,6 +15,7 @@ class ExactOperators(Effect):
     reads = ("x", "layout")
     writes = ("grad_u", "grad1_u", "lap_u", "lap_ni_u", "hess_u")
     needs_operators = True
+    records = ("n_flagged",)
 
     def setup(self, state, ctx):
         d, n = state.dim, state.dim * (state.dim + 1) // 2

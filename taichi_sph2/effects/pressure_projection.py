@@ -12,10 +12,120 @@ convergence of every solve is recorded (iterations, residual, converged).
 """
 
 import numpy as np
+import taichi as ti
 
 from taichi_sph2.effects import register
 from taichi_sph2.effects.base import Effect
 from taichi_sph2.linalg.bicgstab import bicgstab
+from taichi_sph2.operators.sph2 import GEOMETRY, LAYOUT, layout_pack
+
+
+@ti.data_oriented
+class PressureKernels:
+    """The matrix-free pressure Poisson operator on one engine's bundles (docs/isph.md §4.2)."""
+
+    def __init__(self, engine):
+        self.eng = engine
+        n, d = engine.n, engine.dim
+        self.Acc = ti.types.struct(T=ti.types.matrix(n, d, ti.f64), z=ti.types.vector(n, ti.f64),
+                                   diag=ti.f64)
+
+    @ti.func
+    def _classical(self, geo: ti.template(), acc: ti.template(), lay: ti.template(),
+                   out: ti.template(), i, k, j, r):
+        a = 2.0 * geo.V[j] * r.dot(self.eng._grad_w(r, geo.h)) / r.norm_sqr()
+        out[i, k] = a
+        acc.diag -= a
+
+    @ti.func
+    def _sph2(self, geo: ti.template(), acc: ti.template(), lay: ti.template(),
+              out: ti.template(), i, k, j, r):
+        gwt = self.eng._vec3(lay.gwt, i, k)
+        omega = self.eng._omega(geo, j, r, gwt)
+        a = acc.z.dot(2.0 * (omega * self.eng._s(r) - geo.V[j] * (acc.T @ gwt)))
+        out[i, k] = a
+        acc.diag -= a
+
+    @ti.kernel
+    def laplacian_coefficients(self, kind: ti.template(), geo: GEOMETRY, lay: LAYOUT,
+                               a_out: ti.types.ndarray(), diag_out: ti.types.ndarray()):
+        """Pair coefficients of ``<lap p>_i = sum_j a_ij (p_j - p_i)``; ``diag_i = -sum_j a_ij``
+        (``lay.R``: the solve operator to use, which the caller may substitute).
+
+        * ``kind = "sph2"``: ``a_ij = (R_i^T c) . b_ij``, ``b_ij = 2 (omega_ij s_ij - V_j T_i grad~w_ij)``
+          (docs/isph.md §4.2), the SPH(2) Laplacian with the regularized solve operator;
+        * ``kind = "classical"``: ``a_ij = 2 V_j r_ij . grad w_ij / r_ij^2`` (docs/operators.md §6.4), always >= 0
+          (an M-matrix), not consistent on disorder.
+        """
+        d = ti.static(self.eng.dim)
+        n = ti.static(self.eng.n)
+        c = self.eng._c()
+        for i in range(geo.x.shape[0]):
+            acc = self.Acc(T=self.eng._mat(lay.T, i, n, d), z=self.eng._mat(lay.R, i, n, n).transpose() @ c,
+                           diag=0.0)
+            if ti.static(kind == "classical"):
+                self.eng.each_neighbour(geo, i, self._classical, acc, lay, a_out)
+            else:
+                self.eng.each_neighbour(geo, i, self._sph2, acc, lay, a_out)
+            for k in range(self.eng.n_neighbours(geo, i), geo.nbr.shape[1]):
+                a_out[i, k] = 0.0
+            diag_out[i] = acc.diag
+
+    @ti.kernel
+    def apply_laplacian(self, geo: GEOMETRY, a_in: ti.types.ndarray(), p: ti.types.ndarray(),
+                        pin: ti.i32, out: ti.types.ndarray()):
+        """``out_i = sum_j a_ij (p_j - p_i)``; row ``pin`` (if >= 0) is replaced by ``p_pin``."""
+        for i in range(p.shape[0]):
+            acc = 0.0
+            for k in range(self.eng.n_neighbours(geo, i)):
+                acc += a_in[i, k] * (p[geo.nbr[i, k]] - p[i])
+            out[i] = acc
+            if i == pin:
+                out[i] = p[i]
+
+
+_kernels: dict = {}
+
+
+def pressure_kernels(engine) -> PressureKernels:
+    """One compiled set per engine (engines are cached per runtime, dimension and kernel)."""
+    if id(engine) not in _kernels or _kernels[id(engine)][0] is not engine:
+        _kernels[id(engine)] = (engine, PressureKernels(engine))
+    return _kernels[id(engine)][1]
+
+
+class PressureMatrix:
+    """``(a_ij, diag_i)`` of ``<lap p>_i = sum_j a_ij (p_j - p_i)`` for the operator service's
+    current layout, rebuilt when the layout changes (``ops.n_layouts``).
+
+    ``clip_negative`` drops negative off-diagonal coefficients (an M-matrix again; rows still
+    sum to zero), giving up consistency where the SPH(2) stencil lost positivity."""
+
+    def __init__(self, ops):
+        self.ops = ops
+        self.kernels = pressure_kernels(ops.engine)
+        self._key = None
+        self._a = self._diag = None
+
+    def coefficients(self, clip_negative: bool = False, kind: str = "sph2"):
+        ops = self.ops
+        key = (id(ops.layout), ops.n_layouts, clip_negative, kind)
+        if self._key != key:
+            N = len(ops.x)
+            a = np.zeros((N, ops.nl.capacity))
+            diag = np.zeros(N)
+            R = ops.linear_solve_operator() if kind == "sph2" else ops.layout["R"]
+            self.kernels.laplacian_coefficients(kind, ops.geo, layout_pack(ops.layout, R=R), a, diag)
+            if clip_negative:
+                a = np.maximum(a, 0.0)
+                diag = -a.sum(axis=1)
+            self._key, self._a, self._diag = key, a, diag
+        return self._a, self._diag
+
+    def apply(self, p, pin=-1):
+        out = np.zeros_like(p)
+        self.kernels.apply_laplacian(self.ops.geo, self._a, np.ascontiguousarray(p), int(pin), out)
+        return out
 
 
 WARM_STARTS = ("extrapolate", "previous", "none")
@@ -26,6 +136,7 @@ class PressureProjection(Effect):
     name = "pressure_projection"
     reads = ("u_star", "layout")
     writes = ("p", "div_u_star")
+    records = ("ppe_iterations", "ppe_residual", "ppe_converged", "ppe_negative_coefficients")
     needs_operators = True
 
     def __init__(self, rho: float = 1.0, rtol: float = 1e-8, maxiter: int = 500, pin: int = 0,
@@ -49,6 +160,7 @@ class PressureProjection(Effect):
             raise ValueError(f"effects.pressure_projection.warm_start={warm_start!r} is not one of {WARM_STARTS}")
         self.warm_start = warm_start
         self._p_prev = None  # p^{n-1}, for the linear extrapolation of the initial guess
+        self._matrix = None  # the pressure matrix of the current layout (PressureMatrix)
 
     def permute(self, perm):
         if self._p_prev is not None:
@@ -61,7 +173,9 @@ class PressureProjection(Effect):
         div = np.einsum("ikk->i", out[self.g])  # sum_a [<grad u*_a>(2)]_a
         state["div_u_star"][:] = div
         rhs = self.rho / ctx.dt * div
-        a, diag = ops.laplacian_matrix(self.clip_negative, self.laplacian)
+        if self._matrix is None or self._matrix.ops is not ops:
+            self._matrix = PressureMatrix(ops)
+        a, diag = self._matrix.coefficients(self.clip_negative, self.laplacian)
         ctx.records["ppe_negative_coefficients"] = int(np.count_nonzero(a < 0.0))
         d = diag.copy()
         d[np.abs(d) < 1e-300] = 1.0
@@ -71,7 +185,7 @@ class PressureProjection(Effect):
             d[self.pin] = 1.0
 
             def matvec(p):
-                return ops.laplacian_apply(p, pin=self.pin)
+                return self._matrix.apply(p, pin=self.pin)
 
             x0 = None if guess is None else guess - guess[self.pin]
             precond = lambda r: r / d  # noqa: E731
@@ -81,7 +195,7 @@ class PressureProjection(Effect):
             w = V / V.sum() * scale
             n = len(rhs)
 
-            lap = ops.laplacian_apply
+            lap = self._matrix.apply
 
             def matvec(z):
                 out = np.empty_like(z)

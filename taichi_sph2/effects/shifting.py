@@ -12,10 +12,59 @@ step per time step.
 """
 
 import numpy as np
+import taichi as ti
 
 from taichi_sph2.effects import register
 from taichi_sph2.effects.base import Effect
-from taichi_sph2.operators.monomials import monomials
+from taichi_sph2.monomials import monomials
+from taichi_sph2.operators.sph2 import GEOMETRY
+
+#: PS-A shifting parameters (docs/isph.md §7)
+SHIFTING = ti.types.argpack(w_dx=ti.f64, coef=ti.f64, R_ps=ti.f64, n_ps=ti.f64, cap=ti.f64)
+
+
+@ti.data_oriented
+class ShiftingKernel:
+    """The PS-A displacement on one engine's geometry bundle."""
+
+    def __init__(self, engine):
+        self.eng = engine
+
+    @ti.func
+    def _pair(self, geo: ti.template(), acc: ti.template(), prm: ti.template(),
+              data: ti.template(), i, k, j, r):
+        w = self.eng.kernel.w(r.norm(), geo.h)
+        acc -= prm.coef * geo.V[j] * (1.0 + prm.R_ps * (w / prm.w_dx) ** prm.n_ps) * self.eng._grad_w(r, geo.h)
+
+    @ti.kernel
+    def shifting_displacement(self, geo: GEOMETRY, prm: SHIFTING, out: ti.types.ndarray()):
+        """PS-A particle shifting (Asai-group LS-SPH code, docs/isph.md §7):
+        ``dr_i = -coef sum_j V_j [1 + R (w_ij / w(dx))^n] grad w_ij``, |dr_i| <= cap,
+        with ``coef = C_PS U_max dt h``."""
+        for i in range(geo.x.shape[0]):
+            dr = ti.Vector.zero(ti.f64, self.eng.dim)
+            self.eng.each_neighbour(geo, i, self._pair, dr, prm, geo)
+            nrm = dr.norm()
+            if nrm > prm.cap:
+                dr *= prm.cap / nrm
+            for a in ti.static(range(self.eng.dim)):
+                out[i, a] = dr[a]
+
+
+_kernels: dict = {}
+
+
+def displacement(ops, coef, R_ps, n_ps, cap) -> np.ndarray:
+    """PS-A displacement ``dr (N, d)`` on the operator service's current layout."""
+    eng = ops.engine
+    if id(eng) not in _kernels or _kernels[id(eng)][0] is not eng:
+        _kernels[id(eng)] = (eng, ShiftingKernel(eng))
+    w_dx = float(eng.kernel.w_np(ops.dx, ops.h))
+    dr = np.zeros((len(ops.x), ops.dim))
+    _kernels[id(eng)][1].shifting_displacement(
+        ops.geo, SHIFTING(w_dx=w_dx, coef=float(coef), R_ps=float(R_ps), n_ps=float(n_ps),
+                          cap=float(cap)), dr)
+    return dr
 
 
 @register
@@ -38,11 +87,7 @@ class Shifting(Effect):
         ops = ctx.ops
         ops.update(state["x"], state["V"], advance_history=False)
         h = ops.h
-        w_dx = float(ops.engine.kernel.w_np(ops.dx, h))
-        dr = np.zeros((len(state["x"]), state.dim))
-        ops.engine.shifting_displacement(
-            ops.x, ops.V, ops.nl.nbr, ops.nl.count, ops.domain.box_array(), h, w_dx,
-            self.C * self.U * ctx.dt * h, self.R, self.n, self.cap * h, dr)
+        dr = displacement(ops, self.C * self.U * ctx.dt * h, self.R, self.n, self.cap * h)
         out = ops.apply(state["u"], group="u", commit=False)
         s = monomials(dr)
         state["u"][:] = (state["u"] + np.einsum("ia,ika->ik", dr, out["g2"])

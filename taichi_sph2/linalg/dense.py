@@ -119,3 +119,31 @@ def singular_value_range(M: ti.template()):
         lo = ti.min(lo, ev[k])
         hi = ti.max(hi, ev[k])
     return ti.sqrt(ti.max(lo, 0.0)), ti.sqrt(ti.max(hi, 0.0))
+
+
+@ti.func
+def determinant(A_in: ti.template()):
+    """``det A`` by Gaussian elimination with partial pivoting (the product of the pivots, sign
+    from the row swaps): any n, where ``Matrix.determinant`` stops at 4x4 (the 3D 6x6 M_i)."""
+    B = A_in * 1.0
+    n = ti.static(B.n)
+    det = 1.0
+    for k in range(n):
+        p = k
+        for r in range(k + 1, n):
+            if ti.abs(B[r, k]) > ti.abs(B[p, k]):
+                p = r
+        if p != k:
+            det = -det
+            for c in range(n):
+                tmp = B[k, c]
+                B[k, c] = B[p, c]
+                B[p, c] = tmp
+        piv = B[k, k]
+        det *= piv
+        if piv != 0.0:
+            for r in range(k + 1, n):
+                f = B[r, k] / piv
+                for c in range(n):
+                    B[r, c] -= f * B[k, c]
+    return det

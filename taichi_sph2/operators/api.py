@@ -15,14 +15,8 @@ import numpy as np
 
 from taichi_sph2 import runtime
 from taichi_sph2.operators.limits import check_support
-from taichi_sph2.operators.monomials import n_unknowns, x_to_hessian
-from taichi_sph2.operators.service import (
-    DEFAULT_CAPACITY,
-    compute_fields,
-    compute_layout,
-    engine_for,
-    lattice_operator,
-)
+from taichi_sph2.monomials import x_to_hessian
+from taichi_sph2.operators.service import DEFAULT_CAPACITY, Operators
 from taichi_sph2.particles.domain import Domain
 
 
@@ -36,7 +30,7 @@ class OperatorResult:
     ``x`` (N, n[, K]) the raw unknowns and ``y`` the right-hand sides (docs/operators.md §5.1); ``cond`` (N,) kappa(M_i); ``sigma_min`` (N,);
     ``lam`` (N,) the lambda used (data-driven regularizers choose one per field:
     ``lam_fields`` (N, K), and ``lam`` is the first field's); ``dH`` (N,) ``||M_i - H0||_F``; ``flags`` (N,) bit field
-    (:mod:`taichi_sph2.operators.flags`); ``n_neighbors`` (N,); ``M`` (N, n, n).
+    (:mod:`taichi_sph2.flags`); ``n_neighbors`` (N,); ``M`` (N, n, n).
     """
 
     gradient1: np.ndarray
@@ -159,44 +153,22 @@ def evaluate_operators(
     check_support(dim, make_kernel(kernel, dim).support_factor, h / dx, N,
                   name=f"h={h:g} (dx={dx:g})", capacity=neighbor_capacity,
                   lattice_h0=getattr(reg, "h0", "lattice") != "continuum")
+    if reg.stateful:
+        reg.restore(state, ids, K, _GROUP)
     runtime.ensure_initialized()
-    engine, cells = engine_for(dim, kernel)
-    H0, H0inv = lattice_operator(reg, dim, kernel, h / dx)
-    mean_prev, P_prev = _match_state(state, ids, N, K, dim) if reg.affine else (None, None)
-    if reg.affine:
-        reg.initialising = mean_prev is None
-
-    cap = int(neighbor_capacity or DEFAULT_CAPACITY[dim])
-    nl = cells.build(x, engine.kernel.support_radius(h), domain, cap, on_overflow="grow")
-    lay = compute_layout(engine, reg, x, V, h, lam_A, domain, nl, H0, H0inv, P_prev)
-    b = None
-    if reg.affine and mean_prev is not None:
-        b = reg.offset(lay["R"], lay["M"], mean_prev)
-    flds = compute_fields(engine, reg, x, V, h, domain, nl, lay, phi, b)
-    out = {**lay, **flds}
-    res = _result(out, nl, H0, dim, v.ndim == 1)
-    if reg.affine:
-        res.state = {"mean": out["x"].copy(), "P": lay["aux_out"].copy(), "ids": ids.copy()}
+    # the same driver as the run loop's effects, for one configuration
+    ops = Operators(dim, kernel, reg, None, h, dx, domain,
+                    capacity=int(neighbor_capacity or DEFAULT_CAPACITY[dim]), lam_A=lam_A)
+    lay = ops.update(x, V)
+    flds = ops.apply(phi, group=_GROUP)
+    res = _result({**lay, **flds}, ops.nl, ops.H0, dim, v.ndim == 1)
+    if reg.stateful:
+        res.state = reg.checkpoint(ids, _GROUP)
     return res
 
 
-def _match_state(state, ids, N, K, dim):
-    if state is None:
-        return None, None
-    n = n_unknowns(dim)
-    try:
-        old_ids = np.asarray(state["ids"])
-        mean, P = np.asarray(state["mean"]), np.asarray(state["P"])
-    except (KeyError, TypeError) as exc:
-        raise ValueError("state must be the dict returned as res.state (ids, mean, P)") from exc
-    if mean.shape[1:] != (K, n) or P.shape[1:] != (n, n):
-        raise ValueError(f"state holds {mean.shape[1]} fields of dim {dim}; got K={K}")
-    row = {int(k): r for r, k in enumerate(old_ids)}
-    try:
-        take = np.array([row[int(k)] for k in ids])
-    except KeyError as exc:
-        raise ValueError(f"particle id {exc.args[0]} has no state") from exc
-    return mean[take], P[take]
+#: the field group of the API's single evaluation (a stateful policy's mean)
+_GROUP = "values"
 
 
 def _result(out, nl, H0, dim, squeeze):

@@ -14,7 +14,7 @@ import os
 
 import numpy as np
 
-from taichi_sph2.operators.monomials import n_unknowns
+from taichi_sph2.monomials import n_unknowns
 
 _BRUTE_MAX = 40  # radius (in dx) up to which lattice points are counted exactly
 

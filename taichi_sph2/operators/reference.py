@@ -11,7 +11,7 @@ from functools import lru_cache
 import numpy as np
 
 from taichi_sph2.kernels import make_kernel
-from taichi_sph2.operators.monomials import monomials, n_unknowns, trace_selector
+from taichi_sph2.monomials import monomials, n_unknowns, trace_selector
 from taichi_sph2.particles.domain import Domain
 from taichi_sph2.particles.neighbors import COINCIDENT_FRACTION
 
@@ -88,7 +88,7 @@ def lattice_moment_matrix(dim: int, kernel: str, h_over_dx: float) -> np.ndarray
 def continuum_moment_matrix(dim: int) -> np.ndarray:
     """Isotropic limit ``M_c,(ab)(ce) = (d_ab d_ce + d_ac d_be + d_ae d_bc) / (d + 2)`` (§5.4),
     in the (s, x) basis; independent of the kernel (uses ``int w dV = 1``)."""
-    from taichi_sph2.operators.monomials import PAIRS
+    from taichi_sph2.monomials import PAIRS
 
     pairs = PAIRS[dim]
     n = n_unknowns(dim)

@@ -1,10 +1,15 @@
 """The SPH(2) operator engine: Taichi kernels for geometry, the regularized solve and fields.
 
-Equations: see :mod:`taichi_sph2.operators` (docs/operators.md §§4-6). All per-particle
-arrays are passed as ndarray arguments (NumPy arrays or ``ti.ndarray``), so one compiled kernel
-serves every particle count and every arch; ``h`` and the regularizer's parameters are run-time
-arguments, so h/dx and lambda sweeps never recompile. Every sum is a per-particle gather over
-the particle's own neighbour list (no atomics), so results are deterministic.
+Equations: see :mod:`taichi_sph2.operators` (docs/operators.md §§4-6). Kernels take their data
+as typed bundles (Taichi argpacks of ndarrays, docs/operators.md §8): :data:`GEOMETRY` (positions,
+volumes, neighbour lists and counts, box, h), :data:`LAYOUT` (corrected kernel gradients L/gwt,
+G, T, M, the solve operator R, lam, dH, kappa and flags) and :data:`FIELDS` (values in, operators
+out). Every per-particle array is an ndarray member, so one compiled kernel serves every
+particle count; ``h`` and the regularizer's parameters are run-time arguments, so h/dx and
+lambda sweeps never recompile. Each kernel states only its per-pair work: the neighbour loop
+is :meth:`SPH2Engine.each_neighbour`, a per-particle gather over the particle's own list in list
+order (no atomics), so results are deterministic. Kernels of one effect (the pressure Poisson
+matrix, shifting) live next to that effect and use the same bundles and loop.
 
 Array shapes (N particles, cap = neighbour capacity, K fields, d dims, n = d(d+1)/2):
 ``L (N,d,d)``, ``gwt (N,cap,d)`` = corrected kernel gradients per pair, ``G, T (N,n,d)``,
@@ -14,10 +19,44 @@ Array shapes (N particles, cap = neighbour capacity, K fields, d dims, n = d(d+1
 import numpy as np
 import taichi as ti
 
+from taichi_sph2 import flags as F
 from taichi_sph2.linalg.dense import gauss_jordan, singular_value_range
-from taichi_sph2.operators import flags as F
-from taichi_sph2.operators.monomials import PAIRS, n_unknowns
+from taichi_sph2.monomials import PAIRS, n_unknowns
 from taichi_sph2.particles.domain import min_image
+
+
+def _nd(ndim, dtype=ti.f64):
+    return ti.types.ndarray(dtype=dtype, ndim=ndim)
+
+
+#: where the particles are: the neighbour loop's data (the lists come from the cell list)
+GEOMETRY = ti.types.argpack(x=_nd(2), V=_nd(1), nbr=_nd(2, ti.i32), count=_nd(1, ti.i32),
+                            box=_nd(1), h=ti.f64)
+#: what one particle configuration gives (geometry kernel, then the regularizer's solve)
+LAYOUT_KEYS = ("L", "gwt", "G", "T", "M", "condA", "flags", "R", "lam", "dH", "cond", "sigma_min")
+LAYOUT = ti.types.argpack(L=_nd(3), gwt=_nd(3), G=_nd(3), T=_nd(3), M=_nd(3), condA=_nd(1),
+                          flags=_nd(1, ti.i32), R=_nd(3), lam=_nd(1), dH=_nd(1), cond=_nd(1),
+                          sigma_min=_nd(1))
+#: K fields on one layout: values and offsets in, operators out (``stats``: pooled policies)
+FIELD_KEYS = ("phi", "b", "g1", "y", "x", "g2", "lap", "lap_ni", "lap_sum", "lam_fields", "stats")
+#: (members prefixed ``f_``: Taichi puts argpack members of one kernel in one namespace)
+FIELDS = ti.types.argpack(f_phi=_nd(2), f_b=_nd(3), f_g1=_nd(3), f_y=_nd(3), f_x=_nd(3),
+                          f_g2=_nd(3), f_lap=_nd(2), f_lap_ni=_nd(2), f_lap_sum=_nd(2),
+                          f_lam_fields=_nd(2), f_stats=_nd(3))
+#: the history of a stateful policy (Kalman's covariance): previous and new, (N, n, n)
+HISTORY = ti.types.argpack(prev=_nd(3), new=_nd(3))
+
+
+def geometry_pack(x, V, nl, domain, h):
+    return GEOMETRY(x=x, V=V, nbr=nl.nbr, count=nl.count, box=domain.box_array(), h=float(h))
+
+
+def layout_pack(lay: dict, **override):
+    return LAYOUT(**{k: override.get(k, lay[k]) for k in LAYOUT_KEYS})
+
+
+def fields_pack(flds: dict):
+    return FIELDS(**{"f_" + k: flds[k] for k in FIELD_KEYS})
 
 
 @ti.data_oriented
@@ -26,9 +65,16 @@ class SPH2Engine:
 
     def __init__(self, dim: int, kernel):
         self.dim = dim
-        self.n = n_unknowns(dim)
+        self.n = n = n_unknowns(dim)
         self.kernel = kernel
         self.pairs = PAIRS[dim]
+        mat = ti.types.matrix
+        self.GeoAcc = ti.types.struct(L=mat(dim, dim, ti.f64), G=mat(n, dim, ti.f64),
+                                      S=mat(n, n, ti.f64), T=mat(n, dim, ti.f64))
+        self.FieldAcc = ti.types.struct(
+            f=ti.i32, g1=ti.types.vector(dim, ti.f64), lap_sum=ti.f64, G=mat(n, dim, ti.f64),
+            y=ti.types.vector(n, ti.f64), PtP=mat(n, n, ti.f64), Ptt=ti.types.vector(n, ti.f64),
+            tt=ti.f64)
 
     # -- helpers ---------------------------------------------------------------------------
     @ti.func
@@ -36,9 +82,16 @@ class SPH2Engine:
         return ti.Vector([arr[i, a] for a in ti.static(range(self.dim))])
 
     @ti.func
-    def _rij(self, x: ti.template(), i, j, bx):
-        """``r_ij = r_j - r_i`` (minimum image)."""
-        return min_image(self._vec(x, j) - self._vec(x, i), bx)
+    def _vec3(self, arr: ti.template(), i, k):
+        return ti.Vector([arr[i, k, a] for a in ti.static(range(self.dim))])
+
+    @ti.func
+    def _mat(self, arr: ti.template(), i, rows: ti.template(), cols: ti.template()):
+        return ti.Matrix([[arr[i, r, c] for c in ti.static(range(cols))] for r in ti.static(range(rows))])
+
+    @ti.func
+    def _mat2(self, arr: ti.template(), rows: ti.template(), cols: ti.template()):
+        return ti.Matrix([[arr[r, c] for c in ti.static(range(cols))] for r in ti.static(range(rows))])
 
     @ti.func
     def _s(self, r):
@@ -50,344 +103,177 @@ class SPH2Engine:
         return ti.Vector([1.0 if a == b else 0.0 for a, b in ti.static(self.pairs)])
 
     @ti.func
-    def _box(self, box: ti.template()):
-        return ti.Vector([box[a] for a in ti.static(range(self.dim))])
-
-    @ti.func
     def _grad_w(self, r, h):
         """``grad w_ij = -(dw/dr) r_ij / |r_ij|`` (points from i to j)."""
         rn = r.norm()
         return -self.kernel.dwdr(rn, h) * r / rn
 
+    @ti.func
+    def _omega(self, geo: ti.template(), j, r, gwt):
+        """``omega_ij = V_j r_ij . grad~w_ij / r_ij^4`` (docs/operators.md §5.2)."""
+        return geo.V[j] * r.dot(gwt) / r.norm_sqr() ** 2
+
+    @ti.func
+    def n_neighbours(self, geo: ti.template(), i):
+        return ti.min(geo.count[i], geo.nbr.shape[1])
+
+    @ti.func
+    def each_neighbour(self, geo: ti.template(), i, task: ti.template(), acc: ti.template(),
+                       lay: ti.template(), data: ti.template()):
+        """``task(geo, acc, lay, data, i, k, j, r_ij)`` for the neighbours k of i in list order,
+        ``r_ij = r_j - r_i`` (minimum image); ``acc`` is the task's accumulator (by reference)."""
+        bx = ti.Vector([geo.box[a] for a in ti.static(range(self.dim))])
+        for k in range(self.n_neighbours(geo, i)):
+            j = geo.nbr[i, k]
+            task(geo, acc, lay, data, i, k, j, min_image(self._vec(geo.x, j) - self._vec(geo.x, i), bx))
+
     # -- layout (once per particle configuration) -----------------------------------------
+    @ti.func
+    def _moment_A(self, geo: ti.template(), acc: ti.template(), lay: ti.template(),
+                  data: ti.template(), i, k, j, r):
+        acc += geo.V[j] * self._grad_w(r, geo.h).outer_product(r)
+
+    @ti.func
+    def _moments_GST(self, geo: ti.template(), acc: ti.template(), lay: ti.template(),
+                     data: ti.template(), i, k, j, r):
+        gwt = acc.L @ self._grad_w(r, geo.h)
+        for a in ti.static(range(self.dim)):
+            lay.gwt[i, k, a] = gwt[a]
+        s = self._s(r)
+        acc.G += geo.V[j] * s.outer_product(gwt)
+        omega = self._omega(geo, j, r, gwt)
+        acc.S += omega * s.outer_product(s)
+        acc.T += omega * s.outer_product(r)
+
     @ti.kernel
-    def geometry(
-        self,
-        x: ti.types.ndarray(),
-        V: ti.types.ndarray(),
-        nbr: ti.types.ndarray(),
-        count: ti.types.ndarray(),
-        box: ti.types.ndarray(),
-        h: ti.f64,
-        lam_A: ti.f64,
-        diagnostics: ti.i32,
-        L_out: ti.types.ndarray(),
-        gwt_out: ti.types.ndarray(),
-        G_out: ti.types.ndarray(),
-        T_out: ti.types.ndarray(),
-        M_out: ti.types.ndarray(),
-        condA_out: ti.types.ndarray(),
-        flags_out: ti.types.ndarray(),
-    ):
+    def geometry(self, geo: GEOMETRY, lay: LAYOUT, lam_A: ti.f64, diagnostics: ti.i32):
+        """L, grad~w, G, T, M, kappa(A) and flags of every particle (docs/operators.md §§4.1, 5.2)."""
         d = ti.static(self.dim)
         n = ti.static(self.n)
-        bx = self._box(box)
-        for i in range(x.shape[0]):
-            cnt = ti.min(count[i], nbr.shape[1])
+        for i in range(geo.x.shape[0]):
             flag = 0
-            if cnt < n:
+            if self.n_neighbours(geo, i) < n:
                 flag |= F.FEW_NEIGHBORS
             # §4.1 A_i = sum_j V_j grad w_ij (x) r_ij
             A = ti.Matrix.zero(ti.f64, d, d)
-            for k in range(cnt):
-                j = nbr[i, k]
-                r = self._rij(x, i, j, bx)
-                A += V[j] * self._grad_w(r, h).outer_product(r)
-            L = ti.Matrix.zero(ti.f64, d, d)
+            self.each_neighbour(geo, i, self._moment_A, A, lay, geo)
+            Li = ti.Matrix.zero(ti.f64, d, d)
             rel = 0.0
             if lam_A > 0.0:  # optional ridge on A (docs/operators.md §4.2): (A^T A + lam_A I)^-1 A^T
-                L, rel = gauss_jordan(
+                Li, rel = gauss_jordan(
                     A.transpose() @ A + lam_A * ti.Matrix.identity(ti.f64, d), A.transpose()
                 )
             else:
-                L, rel = gauss_jordan(A, ti.Matrix.identity(ti.f64, d))
+                Li, rel = gauss_jordan(A, ti.Matrix.identity(ti.f64, d))
             if not (rel > F.SINGULAR_TOL):
-                L = ti.Matrix.identity(ti.f64, d)  # fallback: uncorrected gradient
+                Li = ti.Matrix.identity(ti.f64, d)  # fallback: uncorrected gradient
                 flag |= F.A_SINGULAR
             if diagnostics != 0:  # kappa(A_i): a Jacobi eigensolve, skipped on non-sample steps
                 smin, smax = singular_value_range(A)
-                condA_out[i] = smax / smin if smin > 0.0 else ti.math.inf
+                lay.condA[i] = smax / smin if smin > 0.0 else ti.math.inf
             # §5.1-5.2: G_i, omega_ij, S_i, T_i; M_i = S_i - T_i G_i^T
-            G = ti.Matrix.zero(ti.f64, n, d)
-            S = ti.Matrix.zero(ti.f64, n, n)
-            T = ti.Matrix.zero(ti.f64, n, d)
-            for k in range(cnt):
-                j = nbr[i, k]
-                r = self._rij(x, i, j, bx)
-                gwt = L @ self._grad_w(r, h)
-                for a in ti.static(range(d)):
-                    gwt_out[i, k, a] = gwt[a]
-                s = self._s(r)
-                G += V[j] * s.outer_product(gwt)
-                omega = V[j] * r.dot(gwt) / r.norm_sqr() ** 2
-                S += omega * s.outer_product(s)
-                T += omega * s.outer_product(r)
-            M = S - T @ G.transpose()
+            acc = self.GeoAcc(L=Li, G=ti.Matrix.zero(ti.f64, n, d), S=ti.Matrix.zero(ti.f64, n, n),
+                              T=ti.Matrix.zero(ti.f64, n, d))
+            self.each_neighbour(geo, i, self._moments_GST, acc, lay, geo)
+            Mi = acc.S - acc.T @ acc.G.transpose()
             for a, b in ti.static(ti.ndrange(d, d)):
-                L_out[i, a, b] = L[a, b]
+                lay.L[i, a, b] = Li[a, b]
             for m in ti.static(range(n)):
                 for a in ti.static(range(d)):
-                    G_out[i, m, a] = G[m, a]
-                    T_out[i, m, a] = T[m, a]
+                    lay.G[i, m, a] = acc.G[m, a]
+                    lay.T[i, m, a] = acc.T[m, a]
                 for l in ti.static(range(n)):
-                    M_out[i, m, l] = M[m, l]
-            flags_out[i] = flag
-
-    @ti.func
-    def _mat(self, arr: ti.template(), i, rows: ti.template(), cols: ti.template()):
-        return ti.Matrix([[arr[i, r, c] for c in ti.static(range(cols))] for r in ti.static(range(rows))])
-
-    @ti.func
-    def _mat2(self, arr: ti.template(), rows: ti.template(), cols: ti.template()):
-        return ti.Matrix([[arr[r, c] for c in ti.static(range(cols))] for r in ti.static(range(rows))])
+                    lay.M[i, m, l] = Mi[m, l]
+            lay.flags[i] = flag
 
     @ti.kernel
-    def solve_operator(
-        self,
-        reg: ti.template(),
-        p: ti.types.ndarray(),
-        M_in: ti.types.ndarray(),
-        H0_in: ti.types.ndarray(),
-        H0inv_in: ti.types.ndarray(),
-        R_out: ti.types.ndarray(),
-        lam_out: ti.types.ndarray(),
-        dH_out: ti.types.ndarray(),
-        cond_out: ti.types.ndarray(),
-        smin_out: ti.types.ndarray(),
-        flags_out: ti.types.ndarray(),
-        aux_in: ti.types.ndarray(),
-        aux_out: ti.types.ndarray(),
-        diagnostics: ti.i32,
-    ):
-        """``R_i`` from the regularizer policy, plus ``lam_i``, ``||M_i - H0||_F``, kappa(M_i)."""
+    def solve_operator(self, reg: ti.template(), p: ti.types.ndarray(), lay: LAYOUT,
+                       H0_in: ti.types.ndarray(), H0inv_in: ti.types.ndarray(), hist: HISTORY,
+                       diagnostics: ti.i32):
+        """``R_i`` from the regularizer's layout policy (``reg.solve_at``), plus ``lam_i``,
+        ``||M_i - H0||_F`` and kappa(M_i) (docs/regularizers.md §1)."""
         n = ti.static(self.n)
         H0 = self._mat2(H0_in, n, n)
         H0inv = self._mat2(H0inv_in, n, n)
-        for i in range(M_in.shape[0]):
-            M = self._mat(M_in, i, n, n)
-            R, lam, singular = reg.operator(i, M, H0, H0inv, p, aux_in, aux_out)
+        for i in range(lay.M.shape[0]):
+            Mi = self._mat(lay.M, i, n, n)
+            Ri, lam_i, singular = reg.solve_at(i, Mi, H0, H0inv, p, hist)
             if singular != 0:
-                flags_out[i] |= F.M_SINGULAR
+                lay.flags[i] |= F.M_SINGULAR
             for m in ti.static(range(n)):
                 for l in ti.static(range(n)):
-                    R_out[i, m, l] = R[m, l]
-            lam_out[i] = lam
-            dH_out[i] = (M - H0).norm()
+                    lay.R[i, m, l] = Ri[m, l]
+            lay.lam[i] = lam_i
+            lay.dH[i] = (Mi - H0).norm()
             if diagnostics != 0:
-                smin, smax = singular_value_range(M)
-                smin_out[i] = smin
-                cond_out[i] = smax / smin if smin > 0.0 else ti.math.inf
+                smin, smax = singular_value_range(Mi)
+                lay.sigma_min[i] = smin
+                lay.cond[i] = smax / smin if smin > 0.0 else ti.math.inf
 
     # -- fields (per layout, any number of fields) ------------------------------------------
-    @ti.kernel
-    def fields(
-        self,
-        reg: ti.template(),
-        p: ti.types.ndarray(),
-        x: ti.types.ndarray(),
-        V: ti.types.ndarray(),
-        nbr: ti.types.ndarray(),
-        count: ti.types.ndarray(),
-        box: ti.types.ndarray(),
-        h: ti.f64,
-        gwt_in: ti.types.ndarray(),
-        G_in: ti.types.ndarray(),
-        R_in: ti.types.ndarray(),
-        b_in: ti.types.ndarray(),
-        phi: ti.types.ndarray(),
-        g1_out: ti.types.ndarray(),
-        y_out: ti.types.ndarray(),
-        x_out: ti.types.ndarray(),
-        g2_out: ti.types.ndarray(),
-        lap_out: ti.types.ndarray(),
-        ni_out: ti.types.ndarray(),
-        sum_out: ti.types.ndarray(),
-        lamf_out: ti.types.ndarray(),
-        lam_in: ti.types.ndarray(),
-        stats_out: ti.types.ndarray(),
-    ):
-        """Per field (docs/operators.md): g1 §4.2, y §5.1, x = R y + b, g2 §6.1, lap = c.x, NI = c.y, SUM.
-
-        Data-driven regularizers (``reg.data_driven``: evidence, GCV) instead receive the
-        sufficient statistics of the over-determined per-neighbour system (docs/regularizers.md §1.6):
-        ``Phi^T Phi = sum_j omega_ij a_ij a_ij^T``, ``Phi^T t = sum_j omega_ij t_ij a_ij``,
-        ``t^T t = sum_j omega_ij t_ij^2`` with ``a_ij = s_ij - G_i r_ij``, ``t_ij = 2 e_ij``.
-        Pooled ones (``reg.pooled``) also write them to ``stats_out[i, f]`` as
-        ``(Phi^T Phi row-major, Phi^T t, t^T t, N_i)`` and solve nothing here: the caller
-        chooses lambda over all particles and fills x, g2 and lap (``stats_out`` is a (1, 1, 1)
-        placeholder otherwise).
-        """
-        d = ti.static(self.dim)
-        n = ti.static(self.n)
-        bx = self._box(box)
-        c = self._c()
-        for i in range(x.shape[0]):
-            cnt = ti.min(count[i], nbr.shape[1])
-            G = self._mat(G_in, i, n, d)
-            R = self._mat(R_in, i, n, n)
-            for f in range(phi.shape[1]):
-                g1 = ti.Vector.zero(ti.f64, d)
-                lap_sum = 0.0
-                for k in range(cnt):
-                    j = nbr[i, k]
-                    dphi = phi[j, f] - phi[i, f]
-                    g1 += V[j] * dphi * self._vec3(gwt_in, i, k)
-                    r = self._rij(x, i, j, bx)
-                    # classical SUM Laplacian (uncorrected grad w), docs/operators.md §6.4
-                    lap_sum += 2.0 * V[j] * dphi * r.dot(self._grad_w(r, h)) / r.norm_sqr()
-                y = ti.Vector.zero(ti.f64, n)
-                PtP = ti.Matrix.zero(ti.f64, n, n)
-                Ptt = ti.Vector.zero(ti.f64, n)
-                tt = 0.0
-                for k in range(cnt):
-                    j = nbr[i, k]
-                    r = self._rij(x, i, j, bx)
-                    gwt = self._vec3(gwt_in, i, k)
-                    omega = V[j] * r.dot(gwt) / r.norm_sqr() ** 2
-                    e = phi[j, f] - phi[i, f] - r.dot(g1)
-                    s_ij = self._s(r)
-                    y += 2.0 * omega * e * s_ij
-                    if ti.static(reg.data_driven):
-                        a = s_ij - G @ r
-                        PtP += omega * a.outer_product(a)
-                        Ptt += omega * 2.0 * e * a
-                        tt += omega * 4.0 * e * e
-                xs = ti.Vector.zero(ti.f64, n)
-                lamf = 0.0
-                if ti.static(reg.pooled):  # x and lambda come from the caller's pooled solve
-                    for a in ti.static(range(n)):
-                        for b in ti.static(range(n)):
-                            stats_out[i, f, a * n + b] = PtP[a, b]
-                        stats_out[i, f, n * n + a] = Ptt[a]
-                    stats_out[i, f, n * n + n] = tt
-                    stats_out[i, f, n * n + n + 1] = ti.cast(cnt, ti.f64)
-                elif ti.static(reg.data_driven):
-                    xs, lamf = reg.solve_data(PtP, Ptt, tt, cnt, p)
-                    if ti.static(reg.hybrid):  # ill-conditioned particles: the layout's ridge
-                        if lam_in[i] > 0.0:
-                            xs = R @ y
-                            lamf = lam_in[i]
-                else:
-                    b = ti.Vector([b_in[i, f, m] for m in ti.static(range(n))])
-                    xs = R @ y + b
-                lamf_out[i, f] = lamf
-                g2 = g1 - 0.5 * (G.transpose() @ xs)
-                for a in ti.static(range(d)):
-                    g1_out[i, f, a] = g1[a]
-                    g2_out[i, f, a] = g2[a]
-                for m in ti.static(range(n)):
-                    y_out[i, f, m] = y[m]
-                    x_out[i, f, m] = xs[m]
-                lap_out[i, f] = c.dot(xs)
-                ni_out[i, f] = c.dot(y)
-                sum_out[i, f] = lap_sum
-
-    # -- the pressure Poisson matrix, matrix-free (docs/isph.md §4.2) -------------------------
-    @ti.kernel
-    def laplacian_coefficients(
-        self,
-        kind: ti.template(),
-        x: ti.types.ndarray(),
-        V: ti.types.ndarray(),
-        nbr: ti.types.ndarray(),
-        count: ti.types.ndarray(),
-        box: ti.types.ndarray(),
-        h: ti.f64,
-        gwt_in: ti.types.ndarray(),
-        T_in: ti.types.ndarray(),
-        R_in: ti.types.ndarray(),
-        a_out: ti.types.ndarray(),
-        diag_out: ti.types.ndarray(),
-    ):
-        """Pair coefficients of ``<lap p>_i = sum_j a_ij (p_j - p_i)``; ``diag_i = -sum_j a_ij``.
-
-        * ``kind = "sph2"``: ``a_ij = (R_i^T c) . b_ij``, ``b_ij = 2 (omega_ij s_ij - V_j T_i grad~w_ij)``
-          (docs/isph.md §4.2), the SPH(2) Laplacian with the regularized solve operator;
-        * ``kind = "classical"``: ``a_ij = 2 V_j r_ij . grad w_ij / r_ij^2`` (docs/operators.md §6.4), always >= 0
-          (an M-matrix), not consistent on disorder.
-        """
-        d = ti.static(self.dim)
-        n = ti.static(self.n)
-        bx = self._box(box)
-        c = self._c()
-        for i in range(x.shape[0]):
-            cnt = ti.min(count[i], nbr.shape[1])
-            T = self._mat(T_in, i, n, d)
-            z = self._mat(R_in, i, n, n).transpose() @ c
-            diag = 0.0
-            for k in range(cnt):
-                j = nbr[i, k]
-                r = self._rij(x, i, j, bx)
-                a = 0.0
-                if ti.static(kind == "classical"):
-                    a = 2.0 * V[j] * r.dot(self._grad_w(r, h)) / r.norm_sqr()
-                else:
-                    gwt = self._vec3(gwt_in, i, k)
-                    omega = V[j] * r.dot(gwt) / r.norm_sqr() ** 2
-                    a = z.dot(2.0 * (omega * self._s(r) - V[j] * (T @ gwt)))
-                a_out[i, k] = a
-                diag -= a
-            for k in range(cnt, nbr.shape[1]):
-                a_out[i, k] = 0.0
-            diag_out[i] = diag
-
-    @ti.kernel
-    def apply_laplacian(
-        self,
-        nbr: ti.types.ndarray(),
-        count: ti.types.ndarray(),
-        a_in: ti.types.ndarray(),
-        p: ti.types.ndarray(),
-        pin: ti.i32,
-        out: ti.types.ndarray(),
-    ):
-        """``out_i = sum_j a_ij (p_j - p_i)``; row ``pin`` (if >= 0) is replaced by ``p_pin``."""
-        for i in range(p.shape[0]):
-            cnt = ti.min(count[i], nbr.shape[1])
-            acc = 0.0
-            for k in range(cnt):
-                acc += a_in[i, k] * (p[nbr[i, k]] - p[i])
-            out[i] = acc
-            if i == pin:
-                out[i] = p[i]
-
-    @ti.kernel
-    def shifting_displacement(
-        self,
-        x: ti.types.ndarray(),
-        V: ti.types.ndarray(),
-        nbr: ti.types.ndarray(),
-        count: ti.types.ndarray(),
-        box: ti.types.ndarray(),
-        h: ti.f64,
-        w_dx: ti.f64,
-        coef: ti.f64,
-        R_ps: ti.f64,
-        n_ps: ti.f64,
-        cap: ti.f64,
-        out: ti.types.ndarray(),
-    ):
-        """PS-A particle shifting (Asai-group LS-SPH code, docs/isph.md §7):
-        ``dr_i = -coef sum_j V_j [1 + R (w_ij / w(dx))^n] grad w_ij``, |dr_i| <= cap,
-        with ``coef = C_PS U_max dt h``."""
-        bx = self._box(box)
-        for i in range(x.shape[0]):
-            cnt = ti.min(count[i], nbr.shape[1])
-            dr = ti.Vector.zero(ti.f64, self.dim)
-            for k in range(cnt):
-                j = nbr[i, k]
-                r = self._rij(x, i, j, bx)
-                w = self.kernel.w(r.norm(), h)
-                dr -= coef * V[j] * (1.0 + R_ps * (w / w_dx) ** n_ps) * self._grad_w(r, h)
-            nrm = dr.norm()
-            if nrm > cap:
-                dr *= cap / nrm
-            for a in ti.static(range(self.dim)):
-                out[i, a] = dr[a]
+    @ti.func
+    def _first_derivative(self, geo: ti.template(), acc: ti.template(), lay: ti.template(),
+                          fd: ti.template(), i, k, j, r):
+        dphi = fd.f_phi[j, acc.f] - fd.f_phi[i, acc.f]
+        acc.g1 += geo.V[j] * dphi * self._vec3(lay.gwt, i, k)
+        # classical SUM Laplacian (uncorrected grad w), docs/operators.md §6.4
+        acc.lap_sum += 2.0 * geo.V[j] * dphi * r.dot(self._grad_w(r, geo.h)) / r.norm_sqr()
 
     @ti.func
-    def _vec3(self, arr: ti.template(), i, k):
-        return ti.Vector([arr[i, k, a] for a in ti.static(range(self.dim))])
+    def _second_rhs(self, geo: ti.template(), acc: ti.template(), lay: ti.template(),
+                    fd: ti.template(), i, k, j, r):
+        gwt = self._vec3(lay.gwt, i, k)
+        omega = self._omega(geo, j, r, gwt)
+        e = fd.f_phi[j, acc.f] - fd.f_phi[i, acc.f] - r.dot(acc.g1)
+        acc.y += 2.0 * omega * e * self._s(r)
+
+    @ti.func
+    def pair_rows(self, geo: ti.template(), acc: ti.template(), lay: ti.template(),
+                  fd: ti.template(), i, k, j, r):
+        """Sufficient statistics of the over-determined per-neighbour system (docs/regularizers.md
+        §1.6), for field policies: ``Phi^T Phi = sum_j omega_ij a_ij a_ij^T``, ``Phi^T t =
+        sum_j omega_ij t_ij a_ij``, ``t^T t = sum_j omega_ij t_ij^2``, ``a_ij = s_ij - G_i r_ij``,
+        ``t_ij = 2 e_ij``."""
+        gwt = self._vec3(lay.gwt, i, k)
+        omega = self._omega(geo, j, r, gwt)
+        e = fd.f_phi[j, acc.f] - fd.f_phi[i, acc.f] - r.dot(acc.g1)
+        a = self._s(r) - acc.G @ r
+        acc.PtP += omega * a.outer_product(a)
+        acc.Ptt += omega * 2.0 * e * a
+        acc.tt += omega * 4.0 * e * e
+
+    @ti.kernel
+    def fields(self, reg: ti.template(), p: ti.types.ndarray(), geo: GEOMETRY, lay: LAYOUT,
+               fd: FIELDS):
+        """Per field (docs/operators.md): g1 §4.2, y §5.1, x §5.3, g2 §6.1, lap = c.x, NI = c.y,
+        SUM. The unknowns come from the policy (``reg.field_solve``): ``x = R y + b`` for layout
+        policies; a field policy gathers the per-neighbour statistics (:meth:`pair_rows`) and
+        chooses lambda per field, or exports them for a pooled choice (docs/regularizers.md §1.6)."""
+        d = ti.static(self.dim)
+        n = ti.static(self.n)
+        c = self._c()
+        for i in range(geo.x.shape[0]):
+            Ri = self._mat(lay.R, i, n, n)
+            for f in range(fd.f_phi.shape[1]):
+                acc = self.FieldAcc(f=f, g1=ti.Vector.zero(ti.f64, d), lap_sum=0.0,
+                                    G=self._mat(lay.G, i, n, d), y=ti.Vector.zero(ti.f64, n),
+                                    PtP=ti.Matrix.zero(ti.f64, n, n), Ptt=ti.Vector.zero(ti.f64, n),
+                                    tt=0.0)
+                self.each_neighbour(geo, i, self._first_derivative, acc, lay, fd)
+                self.each_neighbour(geo, i, self._second_rhs, acc, lay, fd)
+                bi = ti.Vector([fd.f_b[i, f, m] for m in ti.static(range(n))])
+                xs, lamf = reg.field_solve(self, geo, lay, fd, acc, i, Ri, bi, p)
+                fd.f_lam_fields[i, f] = lamf
+                g2i = acc.g1 - 0.5 * (acc.G.transpose() @ xs)
+                for a in ti.static(range(d)):
+                    fd.f_g1[i, f, a] = acc.g1[a]
+                    fd.f_g2[i, f, a] = g2i[a]
+                for m in ti.static(range(n)):
+                    fd.f_y[i, f, m] = acc.y[m]
+                    fd.f_x[i, f, m] = xs[m]
+                fd.f_lap[i, f] = c.dot(xs)
+                fd.f_lap_ni[i, f] = c.dot(acc.y)
+                fd.f_lap_sum[i, f] = acc.lap_sum
 
 
 def allocate_layout(N: int, cap: int, dim: int) -> dict[str, np.ndarray]:

@@ -1,6 +1,9 @@
 """Regularizers of the moment-matrix inverse problem, one file per method (docs/regularizers.md).
 
 ``make_regularizer(name, dim, **options)`` is the registry used by the API and the config.
+Every module of this package is imported here, and a policy class that declares a ``name``
+registers itself (docs/regularizers.md §1.7): adding a regularizer is a new file plus its
+``conf/regularizer/<name>.yaml``.
 
 ``adaptive`` is the automatic choice of the regularization and takes a ``rule`` (issue #9,
 docs/automatic_regularizer.md):
@@ -16,7 +19,7 @@ The other options are those of the rule's class; ``kalman`` and ``conditioning``
 available under their own names as well.
 """
 
-from taichi_sph2.regularizers.base import Regularizer
+from taichi_sph2.regularizers.base import REGISTRY, Regularizer
 from taichi_sph2.regularizers.adaptive import AdaptiveBayes
 from taichi_sph2.regularizers.conditioning import ConditioningRidge
 from taichi_sph2.regularizers.det_blend import DeterminantBlend
@@ -29,12 +32,24 @@ from taichi_sph2.regularizers.kalman import KalmanHistory
 from taichi_sph2.regularizers.none import NoRegularization
 from taichi_sph2.regularizers.tsvd import TruncatedSVD
 
+
+def _discover() -> None:
+    """Import every module of this package: a policy in a new file registers itself."""
+    import importlib
+    import pkgutil
+
+    for mod in pkgutil.iter_modules(__path__):
+        importlib.import_module(f"{__name__}.{mod.name}")
+
+
+_discover()
 REGULARIZERS: dict[str, type[Regularizer]] = {
     cls.name: cls
     for cls in (NoRegularization, FixedRidge, AdaptiveBayes, KalmanHistory, TruncatedSVD,
                 DeterminantBlend, EvidenceMaximisation, PooledEvidence, GeneralisedCrossValidation,
                 ConditioningRidge, HybridConditioningGCV)
 }
+REGULARIZERS.update({k: v for k, v in REGISTRY.items() if k not in REGULARIZERS})
 
 
 #: ``regularizer=adaptive rule=...`` (issue #9)
@@ -54,6 +69,7 @@ def _rule(options: dict | None) -> str:
 def regularizer_class(name: str, options: dict | None = None) -> type[Regularizer]:
     """The class ``make_regularizer(name, ..., **options)`` builds (``adaptive`` resolves its
     ``rule``); raises a ValueError naming the key and the allowed values."""
+    REGULARIZERS.update({k: v for k, v in REGISTRY.items() if k not in REGULARIZERS})
     if name not in REGULARIZERS:
         raise ValueError(f"regularizer={name!r} is not one of {sorted(REGULARIZERS)}")
     return ADAPTIVE_RULES[_rule(options)] if name == "adaptive" else REGULARIZERS[name]

@@ -25,6 +25,8 @@ H0_CHOICES = ("lattice", "continuum")
 class AdaptiveBayes(RidgeFamily):
     name = "adaptive"
     option_keys = ("kappa_lambda", "lam_min", "lam_max", "gamma", "prior", "h0")
+    param_names = ("kappa_lambda", "lam_min", "lam_max")
+    runtime_attrs = param_names
 
     def __init__(self, dim: int, kappa_lambda: float = 1.0, lam_min: float = 0.0,
                  lam_max: float = 1.0, gamma: str = "identity", prior: str = "zero",
@@ -42,8 +44,8 @@ class AdaptiveBayes(RidgeFamily):
         self.kappa_lambda, self.lam_min, self.lam_max = vals.values()
         self.h0 = h0
 
-    def params(self) -> np.ndarray:
-        return np.array([self.kappa_lambda, self.lam_min, self.lam_max])
+    def param_values(self) -> dict:
+        return dict(kappa_lambda=self.kappa_lambda, lam_min=self.lam_min, lam_max=self.lam_max)
 
     def lam_np(self, M: np.ndarray, H0: np.ndarray) -> np.ndarray:
         """The same lambda in NumPy (for tests and analysis)."""
@@ -51,8 +53,8 @@ class AdaptiveBayes(RidgeFamily):
         return np.clip(self.kappa_lambda * dH2 / self.n, self.lam_min, self.lam_max)
 
     @ti.func
-    def operator(self, i, M, H0, H0inv, p: ti.template(), aux_in: ti.template(), aux_out: ti.template()):
-        lam = p[0] * (M - H0).norm_sqr() / self.n
-        lam = ti.min(ti.max(lam, p[1]), p[2])
+    def solve(self, M, H0, H0inv, p: ti.template()):
+        lam = p[self.idx.kappa_lambda] * (M - H0).norm_sqr() / self.n
+        lam = ti.min(ti.max(lam, p[self.idx.lam_min]), p[self.idx.lam_max])
         R, singular = self.tikhonov(M, lam, H0inv)
         return R, lam, singular

@@ -35,6 +35,9 @@ from taichi_sph2.regularizers.base import RidgeFamily, check_options
 class ConditioningRidge(RidgeFamily):
     name = "conditioning"
     option_keys = ("tau", "strength", "gamma", "prior")
+    param_names = ("threshold", "lam_max")  # tau sigma0, strength sigma0^2
+    runtime_attrs = ("tau", "strength")
+    needs_h0 = True
 
     def __init__(self, dim: int, tau: float = 0.1, strength: float | None = None,
                  gamma: str = "identity", prior: str = "operator", **extra):
@@ -47,16 +50,14 @@ class ConditioningRidge(RidgeFamily):
             raise ValueError(f"regularizer.strength={strength} must be >= 0")
         self.tau = float(tau)
         self.strength = strength
-        self.sigma0 = None  # set by the caller from H0 (lattice_operator)
 
-    def params(self) -> np.ndarray:
-        if self.sigma0 is None:
-            raise RuntimeError("ConditioningRidge.sigma0 must be set from H0 before use")
-        return np.array([self.tau * self.sigma0, self.strength * self.sigma0**2])
+    def param_values(self) -> dict:
+        return dict(threshold=self.tau * self.sigma0, lam_max=self.strength * self.sigma0**2)
 
     @ti.func
-    def operator(self, i, M, H0, H0inv, p: ti.template(), aux_in: ti.template(), aux_out: ti.template()):
+    def solve(self, M, H0, H0inv, p: ti.template()):
         smin, _ = singular_value_range(M)
-        lam = p[1] * ti.max(1.0 - smin * smin / (p[0] * p[0]), 0.0)
+        t = p[self.idx.threshold]
+        lam = p[self.idx.lam_max] * ti.max(1.0 - smin * smin / (t * t), 0.0)
         R, singular = self.tikhonov(M, lam, H0inv)
         return R, lam, singular

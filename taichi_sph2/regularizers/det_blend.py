@@ -14,14 +14,16 @@ lattice, ``det_rel = det(M_i) / det(H0)``, so ``w = 1`` (inactive) on the lattic
 import numpy as np
 import taichi as ti
 
-from taichi_sph2.linalg.dense import gauss_jordan
-from taichi_sph2.regularizers.base import Regularizer, check_options
+from taichi_sph2.linalg.dense import determinant, gauss_jordan
+from taichi_sph2.regularizers.base import LayoutPolicy, check_options
 
 
 @ti.data_oriented
-class DeterminantBlend(Regularizer):
+class DeterminantBlend(LayoutPolicy):
     name = "det_blend"
     option_keys = ("alpha", "eps")
+    param_names = ("alpha", "eps")
+    runtime_attrs = param_names
 
     def __init__(self, dim: int, alpha: float = 0.1, eps: float = 1e-12, **extra):
         check_options(self.name, extra, ())
@@ -32,42 +34,21 @@ class DeterminantBlend(Regularizer):
             raise ValueError(f"regularizer.eps={eps} must be >= 0")
         self.alpha, self.eps = float(alpha), float(eps)
 
-    def params(self) -> np.ndarray:
-        return np.array([self.alpha, self.eps])
+    def param_values(self) -> dict:
+        return dict(alpha=self.alpha, eps=self.eps)
 
     @ti.func
-    def operator(self, i, M, H0, H0inv, p: ti.template(), aux_in: ti.template(), aux_out: ti.template()):
-        det_rel = M.determinant() / H0.determinant() if ti.static(self.n <= 4) else self._det(M) / self._det(H0)
+    def solve(self, M, H0, H0inv, p: ti.template()):
+        det_rel = 0.0
+        if ti.static(self.n <= 4):  # cofactor formulas (2D: 3x3)
+            det_rel = M.determinant() / H0.determinant()
+        else:  # 3D: 6x6, from the pivots (linalg.dense.determinant)
+            det_rel = determinant(M) / determinant(H0)
         d2 = det_rel * det_rel
-        w = d2 / (d2 + ti.max(p[0] - d2, 0.0)) if d2 > 0.0 else 0.0
+        w = d2 / (d2 + ti.max(p[self.idx.alpha] - d2, 0.0)) if d2 > 0.0 else 0.0
         I = ti.Matrix.identity(ti.f64, self.n)
-        Rls, rel = gauss_jordan(M.transpose() @ M + p[1] * I, M.transpose())
+        Rls, rel = gauss_jordan(M.transpose() @ M + p[self.idx.eps] * I, M.transpose())
         if not (rel > 0.0):
             w = 0.0
             Rls = H0inv
         return w * Rls + (1.0 - w) * H0inv, 1.0 - w, 0
-
-    @ti.func
-    def _det(self, A):
-        """Determinant by Gaussian elimination with partial pivoting (n > 4)."""
-        B = A * 1.0
-        det = 1.0
-        for k in range(self.n):
-            p = k
-            for r in range(k + 1, self.n):
-                if ti.abs(B[r, k]) > ti.abs(B[p, k]):
-                    p = r
-            if p != k:
-                det = -det
-                for c in range(self.n):
-                    tmp = B[k, c]
-                    B[k, c] = B[p, c]
-                    B[p, c] = tmp
-            piv = B[k, k]
-            det *= piv
-            if piv != 0.0:
-                for r in range(k + 1, self.n):
-                    f = B[r, k] / piv
-                    for c in range(self.n):
-                        B[r, c] -= f * B[k, c]
-        return det

@@ -13,18 +13,19 @@ a zero residual, beta -> inf and lam -> 0. Nonlinear in y: inside a pressure sol
 service substitutes the paper's memoryless rule (docs/regularizers.md §1.4).
 """
 
-import numpy as np
 import taichi as ti
 
-from taichi_sph2.regularizers.base import DataDriven, check_options
+from taichi_sph2.regularizers.base import FieldPolicy, check_options
 
 TINY = 1e-300
 
 
 @ti.data_oriented
-class EvidenceMaximisation(DataDriven):
+class EvidenceMaximisation(FieldPolicy):
     name = "evidence"
     option_keys = ("n_iter", "lam_min", "lam_max")
+    param_names = ("n_iter", "lam_min", "lam_max")
+    runtime_attrs = param_names
 
     def __init__(self, dim: int, n_iter: int = 30, lam_min: float = 0.0, lam_max: float = 1.0,
                  **extra):
@@ -36,8 +37,8 @@ class EvidenceMaximisation(DataDriven):
             raise ValueError("regularizer.lam_min/lam_max must satisfy 0 <= lam_min <= lam_max")
         self.n_iter, self.lam_min, self.lam_max = int(n_iter), float(lam_min), float(lam_max)
 
-    def params(self) -> np.ndarray:
-        return np.array([float(self.n_iter), self.lam_min, self.lam_max])
+    def param_values(self) -> dict:
+        return dict(n_iter=float(self.n_iter), lam_min=self.lam_min, lam_max=self.lam_max)
 
     @ti.func
     def solve_data(self, PtP, Ptt, tt, N, p: ti.template()):
@@ -49,7 +50,7 @@ class EvidenceMaximisation(DataDriven):
         alpha = 1e-3 * scale / n + TINY
         beta = 1.0
         m = ti.Vector.zero(ti.f64, n)
-        for _ in range(ti.cast(p[0], ti.i32)):
+        for _ in range(ti.cast(p[self.idx.n_iter], ti.i32)):
             gamma = 0.0
             for k in ti.static(range(n)):
                 m[k] = beta * z[k] / (alpha + beta * ell[k])
@@ -59,7 +60,7 @@ class EvidenceMaximisation(DataDriven):
                 res2 += -2.0 * m[k] * z[k] + ell[k] * m[k] * m[k]
             alpha = gamma / ti.max(m.norm_sqr(), TINY)
             beta = ti.max(ti.cast(N, ti.f64) - gamma, 1e-3) / ti.max(res2, TINY)
-        lam = ti.min(ti.max(alpha / beta, p[1]), p[2])
+        lam = ti.min(ti.max(alpha / beta, p[self.idx.lam_min]), p[self.idx.lam_max])
         for k in ti.static(range(n)):
             m[k] = z[k] / (ell[k] + lam) if ell[k] + lam > 0.0 else 0.0
         return Vm @ m, lam

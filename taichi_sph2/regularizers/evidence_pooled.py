@@ -22,22 +22,19 @@ so inside a pressure solve the linear substitute is used (as for ``evidence``).
 import numpy as np
 import taichi as ti
 
+from taichi_sph2.regularizers.base import PooledFieldPolicy
 from taichi_sph2.regularizers.evidence import TINY, EvidenceMaximisation
 
 
 @ti.data_oriented
-class PooledEvidence(EvidenceMaximisation):
+class PooledEvidence(EvidenceMaximisation, PooledFieldPolicy):
     name = "evidence_pooled"
-    pooled = True
 
     def pool(self, stats: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(x (N, K, n), lam (K,))`` from the kernel's statistics ``stats (N, K, n*n+n+2)``."""
+        """``(x (N, K, n), lam (K,))`` from the kernel's statistics (:class:`FieldStatistics`)."""
         N, K, _ = stats.shape
         n = self.n
-        PtP = stats[..., : n * n].reshape(N, K, n, n)
-        Ptt = stats[..., n * n : n * n + n]
-        tt = stats[..., n * n + n]
-        cnt = stats[..., n * n + n + 1]
+        PtP, Ptt, tt, cnt = self.stats.split(stats, n)
         ell, Vm = np.linalg.eigh(0.5 * (PtP + np.swapaxes(PtP, -1, -2)))
         ell = np.maximum(ell, 0.0)
         z = np.einsum("ifab,ifa->ifb", Vm, Ptt)

@@ -14,7 +14,7 @@ import numpy as np
 import taichi as ti
 
 from taichi_sph2.linalg.dense import gauss_jordan
-from taichi_sph2.operators.flags import SINGULAR_TOL
+from taichi_sph2.flags import SINGULAR_TOL
 from taichi_sph2.regularizers.base import RidgeFamily, check_options
 
 FORMS = ("tikhonov", "lavrentiev")
@@ -24,6 +24,8 @@ FORMS = ("tikhonov", "lavrentiev")
 class FixedRidge(RidgeFamily):
     name = "fixed"
     option_keys = ("lam", "form", "gamma", "prior")
+    param_names = ("lam",)
+    runtime_attrs = param_names
 
     def __init__(self, dim: int, lam: float = 1e-4, form: str = "tikhonov",
                  gamma: str = "identity", prior: str = "zero", **extra):
@@ -37,15 +39,12 @@ class FixedRidge(RidgeFamily):
         self.lam = lam
         self.form = form
 
-    def params(self) -> np.ndarray:
-        return np.array([self.lam])
-
-    def static_key(self) -> tuple:
-        return super().static_key() + (self.form,)
+    def param_values(self) -> dict:
+        return dict(lam=self.lam)
 
     @ti.func
-    def operator(self, i, M, H0, H0inv, p: ti.template(), aux_in: ti.template(), aux_out: ti.template()):
-        lam = p[0]
+    def solve(self, M, H0, H0inv, p: ti.template()):
+        lam = p[self.idx.lam]
         R = ti.Matrix.zero(ti.f64, self.n, self.n)
         singular = 0
         if ti.static(self.form == "tikhonov"):

@@ -14,13 +14,15 @@ the operators service substitutes the paper's memoryless rule (docs/regularizers
 import numpy as np
 import taichi as ti
 
-from taichi_sph2.regularizers.base import DataDriven, check_options
+from taichi_sph2.regularizers.base import FieldPolicy, check_options
 
 
 @ti.data_oriented
-class GeneralisedCrossValidation(DataDriven):
+class GeneralisedCrossValidation(FieldPolicy):
     name = "gcv"
     option_keys = ("lam_min", "lam_max", "n_grid")
+    param_names = ("log_lam_min", "log_lam_max", "n_grid")
+    runtime_attrs = ("lam_min", "lam_max", "n_grid")
 
     def __init__(self, dim: int, lam_min: float = 1e-10, lam_max: float = 1.0, n_grid: int = 41,
                  **extra):
@@ -32,19 +34,21 @@ class GeneralisedCrossValidation(DataDriven):
             raise ValueError(f"regularizer.n_grid={n_grid} must be >= 2")
         self.lam_min, self.lam_max, self.n_grid = float(lam_min), float(lam_max), int(n_grid)
 
-    def params(self) -> np.ndarray:
-        return np.array([np.log(self.lam_min), np.log(self.lam_max), float(self.n_grid)])
+    def param_values(self) -> dict:
+        return dict(log_lam_min=np.log(self.lam_min), log_lam_max=np.log(self.lam_max),
+                    n_grid=float(self.n_grid))
 
     @ti.func
     def solve_data(self, PtP, Ptt, tt, N, p: ti.template()):
         n = ti.static(self.n)
         ell, Vm, z = self.spectrum(PtP, Ptt)
         Nf = ti.cast(N, ti.f64)
-        n_grid = ti.cast(p[2], ti.i32)
+        lo, hi = p[self.idx.log_lam_min], p[self.idx.log_lam_max]
+        n_grid = ti.cast(p[self.idx.n_grid], ti.i32)
         best = ti.math.inf
-        best_lam = ti.exp(p[1])
+        best_lam = ti.exp(hi)
         for g in range(n_grid):
-            lam = ti.exp(p[0] + (p[1] - p[0]) * g / (n_grid - 1))
+            lam = ti.exp(lo + (hi - lo) * g / (n_grid - 1))
             res2 = tt
             tr = 0.0
             for k in ti.static(range(n)):

@@ -19,7 +19,7 @@ import numpy as np
 import taichi as ti
 
 from taichi_sph2.linalg.dense import gauss_jordan, singular_value_range
-from taichi_sph2.operators.flags import SINGULAR_TOL
+from taichi_sph2.flags import SINGULAR_TOL
 from taichi_sph2.regularizers.base import check_options
 from taichi_sph2.regularizers.gcv import GeneralisedCrossValidation
 
@@ -27,8 +27,10 @@ from taichi_sph2.regularizers.gcv import GeneralisedCrossValidation
 @ti.data_oriented
 class HybridConditioningGCV(GeneralisedCrossValidation):
     name = "hybrid"
-    hybrid = True
     option_keys = ("tau", "strength", "lam_min", "lam_max", "n_grid")
+    param_names = GeneralisedCrossValidation.param_names + ("threshold", "ridge_max")
+    runtime_attrs = GeneralisedCrossValidation.runtime_attrs + ("tau", "strength")
+    needs_h0 = True
 
     def __init__(self, dim: int, tau: float = 0.1, strength: float | None = None,
                  lam_min: float = 1e-10, lam_max: float = 1.0, n_grid: int = 41, **extra):
@@ -40,18 +42,16 @@ class HybridConditioningGCV(GeneralisedCrossValidation):
         self.strength = tau * tau / 4.0 if strength is None else float(strength)
         if not (np.isfinite(self.strength) and self.strength >= 0):
             raise ValueError(f"regularizer.strength={strength} must be >= 0")
-        self.sigma0 = None  # set from H0 by the caller
 
-    def params(self) -> np.ndarray:
-        if self.sigma0 is None:
-            raise RuntimeError("HybridConditioningGCV.sigma0 must be set from H0 before use")
-        return np.concatenate([super().params(),
-                               [self.tau * self.sigma0, self.strength * self.sigma0**2]])
+    def param_values(self) -> dict:
+        return dict(super().param_values(), threshold=self.tau * self.sigma0,
+                    ridge_max=self.strength * self.sigma0**2)
 
     @ti.func
-    def operator(self, i, M, H0, H0inv, p: ti.template(), aux_in: ti.template(), aux_out: ti.template()):
+    def solve(self, M, H0, H0inv, p: ti.template()):
         smin, _ = singular_value_range(M)
-        lam = p[4] * ti.max(1.0 - smin * smin / (p[3] * p[3]), 0.0)
+        t = p[self.idx.threshold]
+        lam = p[self.idx.ridge_max] * ti.max(1.0 - smin * smin / (t * t), 0.0)
         I = ti.Matrix.identity(ti.f64, self.n)
         R, rel = gauss_jordan(M.transpose() @ M + lam * I, M.transpose() + lam * H0inv)
         singular = 0
@@ -59,3 +59,14 @@ class HybridConditioningGCV(GeneralisedCrossValidation):
             R = H0inv
             singular = 1
         return R, lam, singular
+
+    @ti.func
+    def choose(self, acc: ti.template(), R, lam_layout, cnt, p: ti.template()):
+        xs, lamf = self.solve_data(acc.PtP, acc.Ptt, acc.tt, cnt, p)
+        if lam_layout > 0.0:  # ill-conditioned particles: the layout's ridge
+            xs = R @ acc.y
+            lamf = lam_layout
+        return xs, lamf
+
+    def finish_fields(self, flds, lay, dim):
+        pass  # lam_i stays the layout's ridge (0 where GCV chose)

@@ -9,7 +9,9 @@ Per particle (Lagrangian label) and per field: ``x_k = x_{k-1} + w_k``, ``w_k ~ 
 
 The update is affine in y: the engine's solve operator is ``R_i = K_i`` and the offset is
 ``b_ik = (I - K_i H_i) x^-_ik``. P does not depend on the data, so one P per particle serves
-every field; the mean is per field. Initialisation (docs/regularizers.md §5.5): the first call returns the full
+every field; the mean is per field group. Both live in the policy (a
+:class:`~taichi_sph2.regularizers.base.StatefulPolicy`: predict, commit, permute, checkpoint,
+restore). Initialisation (docs/regularizers.md §5.5): the first call returns the full
 inverse and sets ``P_0 = p0 I``.
 
 Variants (``variant``):
@@ -43,17 +45,19 @@ import numpy as np
 import taichi as ti
 
 from taichi_sph2.linalg.dense import gauss_jordan, singular_value_range
-from taichi_sph2.operators.flags import SINGULAR_TOL
-from taichi_sph2.regularizers.base import Regularizer, check_options
+from taichi_sph2.flags import SINGULAR_TOL
+from taichi_sph2.regularizers.base import StatefulPolicy, check_options
 
 VARIANTS = ("literal", "decoupled")
 
 
 @ti.data_oriented
-class KalmanHistory(Regularizer):
+class KalmanHistory(StatefulPolicy):
     name = "kalman"
-    affine = True
     option_keys = ("variant", "alpha", "q", "prior_var", "dt", "r_min", "p0", "tau")
+    #: ``filtering``: 0 on the first step (the full inverse), 1 after; ``gate``: tau sigma0 (0: off)
+    param_names = ("filtering", "q", "r_scale", "r_min", "p0", "gate")
+    runtime_attrs = ("alpha", "q", "prior_var", "dt", "r_min", "p0", "tau")
 
     def __init__(self, dim: int, variant: str = "decoupled", alpha: float = 1e-2,
                  q: float = 1.0, prior_var: float = 0.01, dt: float = 1e-3,
@@ -72,23 +76,19 @@ class KalmanHistory(Regularizer):
         for k, v in vals.items():
             setattr(self, k, float(v))
         self.tau = float(tau)
-        self.sigma0 = None  # set by the caller from H0 (lattice_operator); used by the gate
-        self.initialising = True  # set by the caller: True for the first step (no state yet)
 
-    def static_key(self) -> tuple:
-        return super().static_key() + (self.variant,)
+    @property
+    def needs_h0(self) -> bool:  # the gate reads sigma0
+        return bool(np.isfinite(self.tau))
 
-    def params(self) -> np.ndarray:
+    def param_values(self) -> dict:
         if self.variant == "literal":
             q, r_scale = 1.0 / self.alpha, 1.0 / self.alpha
         else:
             q, r_scale = self.q * self.dt, self.prior_var
-        gate = 0.0  # 0: no gate in the kernel
-        if np.isfinite(self.tau):
-            if self.sigma0 is None:
-                raise RuntimeError("KalmanHistory.sigma0 must be set from H0 before use (tau)")
-            gate = self.tau * self.sigma0
-        return np.array([0.0 if self.initialising else 1.0, q, r_scale, self.r_min, self.p0, gate])
+        gate = self.tau * self.sigma0 if np.isfinite(self.tau) else 0.0  # 0: no gate in the kernel
+        return dict(filtering=0.0 if self.initialising else 1.0, q=q, r_scale=r_scale,
+                    r_min=self.r_min, p0=self.p0, gate=gate)
 
     @ti.func
     def _q_matrix(self, q):
@@ -99,26 +99,27 @@ class KalmanHistory(Regularizer):
         return Q
 
     @ti.func
-    def operator(self, i, M, H0, H0inv, p: ti.template(), aux_in: ti.template(), aux_out: ti.template()):
+    def solve_history(self, M, H0, H0inv, p: ti.template(), P_prev):
         n = ti.static(self.n)
         I = ti.Matrix.identity(ti.f64, n)
         R = ti.Matrix.zero(ti.f64, n, n)
         lam = 0.0
         singular = 0
-        P = I * p[4]
-        if p[0] == 0.0:  # t = 0: the full inverse
+        P = I * p[self.idx.p0]
+        if p[self.idx.filtering] == 0.0:  # t = 0: the full inverse
             R, rel = gauss_jordan(M, I)
             if not (rel > SINGULAR_TOL):
                 R = H0inv
                 singular = 1
         else:
-            Pm = ti.Matrix([[aux_in[i, r, c] for c in ti.static(range(n))] for r in ti.static(range(n))])
-            Pm += self._q_matrix(p[1])
-            r = p[2] * (M - H0).norm_sqr() / n
-            if p[5] > 0.0:  # conditioning gate
+            Pm = P_prev * 1.0
+            Pm += self._q_matrix(p[self.idx.q])
+            r = p[self.idx.r_scale] * (M - H0).norm_sqr() / n
+            gate = p[self.idx.gate]
+            if gate > 0.0:  # conditioning gate
                 smin, _ = singular_value_range(M)
-                r *= ti.max(1.0 - smin * smin / (p[5] * p[5]), 0.0)
-            r = ti.max(r, p[3])
+                r *= ti.max(1.0 - smin * smin / (gate * gate), 0.0)
+            r = ti.max(r, p[self.idx.r_min])
             S = M @ Pm @ M.transpose() + r * I
             Kt, rel = gauss_jordan(S, M @ Pm)  # S symmetric: K^T = S^-1 H P^-
             K = Kt.transpose()
@@ -129,10 +130,7 @@ class KalmanHistory(Regularizer):
             if not (rel > 0.0):
                 R = H0inv
                 singular = 1
-        for a in ti.static(range(n)):
-            for b in ti.static(range(n)):
-                aux_out[i, a, b] = P[a, b]
-        return R, lam, singular
+        return R, lam, singular, P
 
     @staticmethod
     def offset(R: np.ndarray, M: np.ndarray, mean_prev: np.ndarray) -> np.ndarray:

@@ -7,11 +7,11 @@ particle is flagged (``flags.M_SINGULAR``).
 
 import taichi as ti
 
-from taichi_sph2.regularizers.base import Regularizer, check_options
+from taichi_sph2.regularizers.base import LayoutPolicy, check_options
 
 
 @ti.data_oriented
-class NoRegularization(Regularizer):
+class NoRegularization(LayoutPolicy):
     name = "none"
 
     def __init__(self, dim: int, **options):
@@ -19,6 +19,6 @@ class NoRegularization(Regularizer):
         check_options(self.name, options, self.option_keys)
 
     @ti.func
-    def operator(self, i, M, H0, H0inv, p: ti.template(), aux_in: ti.template(), aux_out: ti.template()):
+    def solve(self, M, H0, H0inv, p: ti.template()):
         R, singular = self.direct(M, H0inv)
         return R, 0.0, singular

@@ -12,13 +12,16 @@ import numpy as np
 import taichi as ti
 
 from taichi_sph2.linalg.dense import sym_eig
-from taichi_sph2.regularizers.base import Regularizer, check_options
+from taichi_sph2.regularizers.base import LayoutPolicy, check_options
 
 
 @ti.data_oriented
-class TruncatedSVD(Regularizer):
+class TruncatedSVD(LayoutPolicy):
     name = "tsvd"
     option_keys = ("kappa_ratio",)
+    param_names = ("kappa_max",)
+    runtime_attrs = ("kappa_ratio",)
+    needs_h0 = True
 
     def __init__(self, dim: int, kappa_ratio: float = 10.0, **extra):
         check_options(self.name, extra, ())
@@ -26,20 +29,18 @@ class TruncatedSVD(Regularizer):
         if not (np.isfinite(kappa_ratio) and kappa_ratio >= 1.0):
             raise ValueError(f"regularizer.kappa_ratio={kappa_ratio} must be >= 1")
         self.kappa_ratio = float(kappa_ratio)
-        self.kappa_h0 = None  # filled by the caller (depends on kernel and h/dx)
 
-    def params(self) -> np.ndarray:
-        if self.kappa_h0 is None:
-            raise RuntimeError("TruncatedSVD.kappa_h0 must be set from H0 before use")
-        return np.array([self.kappa_ratio * self.kappa_h0])
+    def param_values(self) -> dict:
+        return dict(kappa_max=self.kappa_ratio * self.kappa_h0)
 
     @ti.func
-    def operator(self, i, M, H0, H0inv, p: ti.template(), aux_in: ti.template(), aux_out: ti.template()):
+    def solve(self, M, H0, H0inv, p: ti.template()):
         ev, Vm = sym_eig(M.transpose() @ M)
         top = 0.0
         for k in ti.static(range(self.n)):
             top = ti.max(top, ev[k])
-        cut = top / (p[0] * p[0])  # sigma^2 threshold: sigma_1^2 / kappa_max^2
+        kmax = p[self.idx.kappa_max]
+        cut = top / (kmax * kmax)  # sigma^2 threshold: sigma_1^2 / kappa_max^2
         D = ti.Matrix.zero(ti.f64, self.n, self.n)
         lam = 0.0
         for k in ti.static(range(self.n)):

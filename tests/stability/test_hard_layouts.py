@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import taichi_sph2
-from taichi_sph2.operators import flags as F
+from taichi_sph2 import flags as F
 from taichi_sph2.particles.domain import Domain
 from taichi_sph2.particles.lattice import lattice, perturbed_lattice
 from taichi_sph2.regularizers import REGULARIZERS
