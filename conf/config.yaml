@@ -13,6 +13,7 @@ defaults:
   - experiment: null
   - sweep: null
   - debug: null
+  - optional debug_scene@scene: ${debug}_${scene}  # debug=tiny: the scene's own tiny sizes
   - launcher: null
   - override hydra/help: taichi_sph2
 

@@ -76,7 +76,7 @@ def _natural(p: Path):
 
 def _record(d: Path) -> dict:
     """A job's record rebuilt from its run directory: the same last line as in-process."""
-    from taichi_sph2.config.build import _last_line
+    from taichi_sph2.io.job import _last_line
 
     try:
         res = json.loads((d / "result.json").read_text())

@@ -69,3 +69,80 @@ def test_static_fields_are_consistent():
         phi = lambda x, t, f=f: f.velocity(x)[:, 0]  # noqa: E731
         assert np.allclose(_fd_grad(phi, x, 0.0), f.grad_u(x), atol=1e-7)
         assert np.allclose(f.laplacian_u(x), f.x_u(x)[:, 0] + f.x_u(x)[:, 1])
+
+
+# --- the 3D ABC flow (docs/metrics.md §1.2) -------------------------------------------------
+
+from taichi_sph2.analytic.abc_flow import AbcFlow  # noqa: E402
+
+ABC = AbcFlow(A=1.0, B=0.7, C=0.4, k=np.pi, nu=1e-2)  # unequal amplitudes: a swapped term shows
+
+
+def _fd(f, x, t, a):
+    """Central difference of ``f(x, t)`` along axis ``a``."""
+    d = np.zeros(3)
+    d[a] = E
+    return (f(x + d, t) - f(x - d, t)) / (2 * E)
+
+
+def _jac(x, t):
+    """J[i, b, a] = d u_b / d x_a by finite differences."""
+    return np.stack([_fd(ABC.velocity, x, t, a) for a in range(3)], axis=-1)
+
+
+def test_abc_flow_is_divergence_free_and_beltrami():
+    """div u = 0 and curl u = k u (so u . grad u = grad |u|^2 / 2), by finite differences."""
+    x = np.random.default_rng(2).uniform(-1, 1, size=(60, 3))
+    t = 0.3
+    J = _jac(x, t)
+    assert np.abs(np.einsum("iaa->i", J)).max() < 1e-8
+    curl = np.stack([J[:, 2, 1] - J[:, 1, 2], J[:, 0, 2] - J[:, 2, 0], J[:, 1, 0] - J[:, 0, 1]], 1)
+    assert np.allclose(curl, ABC.k * ABC.velocity(x, t), atol=1e-8)
+
+
+def test_abc_flow_satisfies_the_momentum_balance_with_its_pressure():
+    """du/dt + (u . grad) u + grad p / rho - nu lap u = 0, every term by finite differences
+    of the velocity and the pressure (the Laplacian by second differences)."""
+    x = np.random.default_rng(3).uniform(-1, 1, size=(60, 3))
+    t, rho = 0.4, ABC.rho
+    u = ABC.velocity(x, t)
+    dudt = (ABC.velocity(x, t + E) - ABC.velocity(x, t - E)) / (2 * E)
+    adv = np.einsum("ia,iba->ib", u, _jac(x, t))
+    gp = np.stack([_fd(ABC.pressure, x, t, a) for a in range(3)], axis=1)
+    h = 1e-4  # second differences: truncation ~h^2 k^4 ~ 1e-6, round-off ~1e-16 / h^2 ~ 1e-8
+    lap = sum(ABC.velocity(x + h * np.eye(3)[a], t) - 2 * u + ABC.velocity(x - h * np.eye(3)[a], t)
+              for a in range(3)) / h**2
+    res = dudt + adv + gp / rho - ABC.nu * lap
+    assert np.abs(res).max() < 1e-5 * np.abs(adv).max()
+    assert np.allclose(ABC.grad_p(x, t), gp, atol=1e-8)
+
+
+def test_abc_flow_derivatives_of_u_x_match_finite_differences():
+    x = np.random.default_rng(4).uniform(-1, 1, size=(60, 3))
+    t = 0.2
+    ux = lambda x, t: ABC.velocity(x, t)[:, 0]  # noqa: E731
+    g = np.stack([_fd(ux, x, t, a) for a in range(3)], axis=1)
+    assert np.allclose(g, ABC.grad_u(x, t), atol=1e-8)
+    H = np.stack([np.stack([_fd(lambda y, s: ABC.grad_u(y, s)[:, b], x, t, a) for a in range(3)], 1)
+                  for b in range(3)], 1)
+    xs = ABC.x_u(x, t)  # (xx, yy, zz, 2xy, 2yz, 2zx)
+    want = np.stack([H[:, 0, 0], H[:, 1, 1], H[:, 2, 2], 2 * H[:, 0, 1], 2 * H[:, 1, 2],
+                     2 * H[:, 2, 0]], 1)
+    assert np.allclose(xs, want, atol=1e-7)
+    assert np.allclose(ABC.laplacian_u(x, t), xs[:, 0] + xs[:, 1] + xs[:, 2])
+
+
+def test_abc_flow_energy_and_peak_speed():
+    """Kinetic energy against a lattice quadrature of the field (exact for trigonometric
+    polynomials on a full period), and max |u| not exceeded on a fine lattice; A=B=C=1 peaks
+    at sqrt(6) (each of the three products sin cos reaches 1/2 at x = y = z = 1/4)."""
+    n = 24
+    g = -1 + (np.arange(n) + 0.5) * 2 / n
+    x = np.stack([a.ravel() for a in np.meshgrid(g, g, g, indexing="ij")], 1)
+    t = 0.7
+    u = ABC.velocity(x, t)
+    ke = 0.5 * ABC.rho * np.mean(np.sum(u**2, 1)) * 8.0
+    assert np.isclose(ABC.kinetic_energy(t, 8.0), ke, rtol=1e-12)
+    assert np.linalg.norm(u, axis=1).max() <= ABC.umax(t) * (1 + 1e-12)
+    assert np.isclose(AbcFlow().umax(0.0), np.sqrt(6.0), rtol=1e-10)
+    assert np.isclose(AbcFlow(nu=0.1).F(2.0), np.exp(-0.1 * np.pi**2 * 2.0))

@@ -13,7 +13,7 @@ import pytest
 from omegaconf import OmegaConf
 
 from helpers import CONF, compose_cfg, run_job
-from tolerances import TINY_ERR_MAX, TINY_RATIO
+from tolerances import TINY_ERR_MAX, TINY_ERR_MAX_3D, TINY_RATIO
 from taichi_sph2.config.build import build_spec
 
 ROOT = Path(CONF).parent
@@ -102,9 +102,11 @@ def test_overlays_compose(group):
             assert rt.cpu_max_num_threads is not None
             assert threads is None or int(threads) == rt.cpu_max_num_threads
         if group == "debug":
-            n = (spec.scene_params["n"] if spec.scene == "static_disorder"
-                 else round(2.0 / spec.scene_params["dx"])) ** 2
-            assert n <= 500 and spec.scene_params["t_end"] / spec.time.dt <= 10, (n, spec)
+            for scene in SCENES:  # each scene's own tiny sizes (conf/debug_scene/)
+                sp, _ = build_spec(compose_cfg([f"{group}={option}", f"scene={scene}"]))
+                n = (sp.scene_params["n"] if sp.scene == "static_disorder"
+                     else round(2.0 / sp.scene_params["dx"])) ** sp.scene_class.dim
+                assert n <= 512 and sp.scene_params["t_end"] / sp.time.dt <= 10, (n, scene)
 
 
 @pytest.mark.parametrize("option", _options("experiment"))
@@ -124,7 +126,8 @@ from taichi_sph2.regularizers import REGULARIZERS  # noqa: E402
 REGS = sorted(REGULARIZERS) + ["adaptive_paper"]  # adaptive's default rule is kalman
 # default tier: each scene once, with a regularizer of another family each; slow: all pairs
 PAIRS = [("static_disorder", "adaptive_paper"), ("taylor_green", "adaptive"),
-         ("taylor_green_kinematic", "evidence_pooled"), ("taylor_green_shifted", "conditioning")]
+         ("taylor_green_kinematic", "evidence_pooled"), ("taylor_green_shifted", "conditioning"),
+         ("abc_flow_kinematic", "fixed")]  # 3D
 ALL_PAIRS = [pytest.param(s, r, marks=pytest.mark.slow) for s in SCENES for r in REGS
              if (s, r) not in PAIRS]
 
@@ -147,7 +150,10 @@ def full_inverse_tiny(tmp_path_factory):
 def test_debug_tiny_run_stays_ok_with_bounded_errors(tmp_path, full_inverse_tiny, scene, reg):
     """debug=tiny (dx = 0.125, 5 steps; static: n = 12): the well-conditioned tiny layout must
     run ok, every error metric finite, below TINY_ERR_MAX and within TINY_RATIO of the full
-    inverse's on the same scene (a regularizer trades a little bias, docs/regularizers.md)."""
+    inverse's on the same scene (a regularizer trades a little bias, docs/regularizers.md).
+    The 3D ABC flow's tiny layout is coarser (dx = 0.25): TINY_ERR_MAX_3D."""
+    dim = build_spec(compose_cfg([f"scene={scene}"]))[0].scene_class.dim
+    err_max = TINY_ERR_MAX_3D if dim == 3 else TINY_ERR_MAX
     ref_res, ref = full_inverse_tiny(scene)
     assert ref_res["status"] == "ok", ref_res["info"]
     result, m = run_job(tmp_path, [f"scene={scene}", f"regularizer={reg}", "debug=tiny"])
@@ -160,7 +166,7 @@ def test_debug_tiny_run_stays_ok_with_bounded_errors(tmp_path, full_inverse_tiny
         ref, m = ref[ref["t"] > 0], m[m["t"] > 0]
     for c in cols:
         for frame, who in ((ref, "none"), (m, reg)):
-            assert np.all(np.isfinite(frame[c])) and frame[c].max() < TINY_ERR_MAX, (who, c)
+            assert np.all(np.isfinite(frame[c])) and frame[c].max() < err_max, (who, c)
         assert np.all(m[c] <= TINY_RATIO * ref[c] + 1e-12), (c, m[c].max(), ref[c].max())
 
 
@@ -239,3 +245,14 @@ def test_pyproject_lists_every_package():
              for name, folder in roots.items() for p in (ROOT / folder).rglob("__init__.py")}
     assert {"taichi_sph2.operators", "taichi_sph2.conf"} <= found
     assert found <= listed, sorted(found - listed)
+
+
+def test_config_and_scene_classes_import_no_taichi():
+    """The schema imports every scene module (their configs); validation stays NumPy-only."""
+    code = ("import sys; import taichi_sph2.config.schema as s; s.register(); "
+            "import taichi_sph2.config.build; from taichi_sph2.scenes.base import scene_classes; "
+            "print(len(scene_classes()), 'taichi' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         cwd=ROOT)
+    n, imported = out.stdout.split()
+    assert int(n) >= 3 and imported == "False"

@@ -125,11 +125,13 @@ def test_kinematic_scene_neither_allocates_nor_compiles_pressure(tmp_path):
 import json, sys
 sys.path.insert(0, {str(__import__('pathlib').Path(__file__).parent)!r})
 from helpers import run_job
+from taichi_sph2.effects.pressure_projection import PressureKernels
+from taichi_sph2.effects.shifting import ShiftingKernel
 from taichi_sph2.operators.sph2 import SPH2Engine
 result, m = run_job({str(tmp_path)!r}, ["scene=taylor_green_kinematic", "debug=tiny"])
 print(json.dumps({{
-    "ppe": len(SPH2Engine.laplacian_coefficients._primal.compiled_kernels),
-    "shift": len(SPH2Engine.shifting_displacement._primal.compiled_kernels),
+    "ppe": len(PressureKernels.laplacian_coefficients._primal.compiled_kernels),
+    "shift": len(ShiftingKernel.shifting_displacement._primal.compiled_kernels),
     "fields": len(SPH2Engine.fields._primal.compiled_kernels),
     "allocated": result["info"]["allocated_fields"],
     "reg_state": result["info"]["regularizer_state"],
@@ -291,3 +293,161 @@ def test_a_second_layout_in_a_step_does_not_advance_the_kalman_history():
     assert np.abs(out["x"] - Ky).max() > 1e-6 * np.abs(out["x"]).max()  # the prior entered
     ops.update(moved, V)  # the next step's layout advances it again
     assert not np.array_equal(ops._P, P)
+
+
+# --- scenes as classes, observers, phases, the 3D ABC flow (issue #15) ----------------------
+
+def _finite_numbers(m):
+    num = m.select_dtypes("number")
+    return [c for c in num if not np.all(np.isfinite(num[c]))]
+
+
+@pytest.mark.parametrize("scene", ["abc_flow_kinematic", "abc_flow"])
+def test_abc_flow_tiny_runs_in_3d_with_finite_metrics(tmp_path, scene):
+    """debug=tiny: 8^3 particles in 3D, every metrics row finite, the 3D Hessian columns there,
+    the operator errors those of a sound run (TINY_ERR_MAX_3D) and snapshots in 3D."""
+    from tolerances import TINY_ERR_MAX_3D
+
+    result, m = run_job(tmp_path, [f"scene={scene}", "debug=tiny"])
+    assert result["status"] == "ok", result["info"]
+    assert result["info"]["n_particles"] == 512 and len(m) == 6
+    assert not _finite_numbers(m)
+    assert {"err_x_zz", "err_x_2yz", "err_x_2zx", "cond_max"} <= set(m.columns)
+    for c in ("err_grad_vx", "err_lap_vx", "err_x_yy", "err_x_zz"):
+        assert 1e-4 < m[c].max() < TINY_ERR_MAX_3D, c
+    if scene == "abc_flow":
+        assert m["ppe_converged"].all() and m["err_u"].max() < 0.01
+    snap = np.load(sorted((tmp_path / "snapshots").glob("*.npz"))[-1])
+    assert snap["x"].shape == (512, 3) and snap["e_x"].shape == (512, 6)
+
+
+def test_abc_kinematic_row_matches_an_independent_computation(tmp_path):
+    """At t = 0 the run's operator errors equal those of the NumPy reference operators on
+    the same 3D lattice against the exact ABC derivatives (a wrong dimension, H0 or exact
+    derivative in the run would differ)."""
+    from taichi_sph2.analytic.abc_flow import AbcFlow
+    from taichi_sph2.metrics.errors import rel_l2
+    from taichi_sph2.operators.reference import reference_operators
+    from taichi_sph2.particles.lattice import lattice
+
+    result, m = run_job(tmp_path, ["scene=abc_flow_kinematic", "debug=tiny"])
+    x = lattice([8, 8, 8], 0.25, lower=[-1, -1, -1])
+    abc = AbcFlow()
+    dom = Domain(3, (-1.0,) * 3, (2.0,) * 3, (True,) * 3)
+    ref = reference_operators(x, abc.velocity(x, 0.0)[:, 0], np.full(512, 0.25**3), 0.3, dom)
+    row = m.iloc[0]
+    assert np.isclose(row["err_grad_vx"], rel_l2(ref["g2"][:, :, 0], abc.grad_u(x, 0.0)), rtol=1e-8)
+    assert np.isclose(row["err_lap_vx"], rel_l2(ref["lap"][:, 0], abc.laplacian_u(x, 0.0)), rtol=1e-8)
+    assert np.isclose(row["ke"], row["ke_exact"], rtol=1e-12)  # exact field on a full period
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scene,t_end", [("abc_flow_kinematic", 0.5), ("abc_flow", 0.1)])
+def test_abc_flow_8000_particles_done_when(tmp_path, scene, t_end):
+    """Issue #15's bar: 8000 particles in 3D to t_end, ok, finite rows, ERR lap u_x < 0.02 at
+    t = 0 (observed 0.0092; err_grad_vx 0.018)."""
+    from tolerances import ABC_LAP_T0_MAX
+
+    result, m = run_job(tmp_path, [f"scene={scene}", f"scene.t_end={t_end}",
+                                   "output.snapshots=false"])
+    assert result["status"] == "ok", result["info"]
+    assert result["info"]["n_particles"] == 8000
+    assert np.isclose(m["t"].iloc[-1], t_end) and not _finite_numbers(m)
+    assert m["err_lap_vx"].iloc[0] < ABC_LAP_T0_MAX
+    for c in ("err_grad_vx", "err_lap_vx", "err_u", "cond_max"):
+        assert c in m.columns
+
+
+class _Probe:
+    """A test effect: writes a record no list in the package knows; ``phase`` as given."""
+
+    def __init__(self, phase="step"):
+        from taichi_sph2.effects.base import Effect
+
+        class Probe(Effect):
+            name = "probe"
+            reads = ("x",)
+
+            def apply(self, state, ctx):
+                ctx.records["probe_step_x10"] = 10 * ctx.step
+
+        Probe.phase = phase
+        self.cls = Probe
+
+
+@pytest.fixture
+def probe_effect():
+    from taichi_sph2.effects import EFFECTS, _load
+
+    _load()
+    EFFECTS["probe"] = _Probe().cls
+    yield EFFECTS["probe"]
+    EFFECTS.pop("probe", None)
+
+
+def test_every_record_an_effect_writes_reaches_metrics_csv(tmp_path, probe_effect):
+    result, m = run_job(tmp_path, ["scene=taylor_green_kinematic", "debug=tiny",
+                                   "+scene.effects.probe={}"])
+    assert result["status"] == "ok"
+    assert list(m["probe_step_x10"]) == [10 * s for s in m["step"]]
+
+
+def test_effects_run_by_phase_then_config_order():
+    """A ``start``-phase effect listed last runs first; an unknown phase is rejected."""
+    start = _Probe("start").cls()
+    effects = [make_effect("layout"), make_effect("exact_operators"), start]
+    assert [e.name for e in Pipeline(effects, provided=("x", "V")).effects] == \
+        ["probe", "layout", "exact_operators"]
+    bad = _Probe("later").cls()
+    with pytest.raises(ValueError, match="phase 'later'"):
+        Pipeline([bad], provided=("x",))
+
+
+@pytest.mark.parametrize("overrides,match", [
+    (["scene=abc_flow", "+scene.U=2"], r"scene\.U is not a scene option \(allowed: .*A, B, C"),
+    (["+scene.n=12"], r"scene\.n is not a scene option"),  # a static_disorder key on Taylor-Green
+    (["scene=static_disorder", "+scene.dx=0.1"], r"scene\.dx is not a scene option"),
+    (["scene._target_=os.path.join"], r"scene\._target_='os\.path\.join' is not a taichi_sph2 "
+                                      r"Scene class"),
+    (["scene._target_=taichi_sph2.scenes.nowhere.Scene"],
+     r"not an importable scene class.*one of .*AbcFlowScene"),
+    (["scene=abc_flow", "scene.k=1.0"], r"scene\.k=1\.0 must be a multiple of pi"),
+])
+def test_each_scene_accepts_only_its_own_keys(overrides, match):
+    """No union schema: a key of another scene is rejected, naming the allowed ones."""
+    from taichi_sph2.config.build import build_spec
+
+    with pytest.raises(ValueError, match=match):
+        build_spec(compose_cfg(overrides))
+
+
+def test_scene_class_declares_dimension_kinds_and_state():
+    """The 3D scene's run state: dimension 3, a kind per particle (all fluid), dt from the
+    run for the operator service, and a 3D regularizer."""
+    from taichi_sph2.config.build import build_spec
+    from taichi_sph2.scenes.base import KINDS
+    from taichi_sph2.scenes.runner import build
+
+    spec, _ = build_spec(compose_cfg(["scene=abc_flow", "debug=tiny", "regularizer=fixed"]))
+    assert spec.scene_class.dim == 3 and spec.scene == "abc_flow"
+    sc, state, pipeline, ctx = build(spec)
+    assert state.dim == 3 and state["x"].shape == (512, 3) and ctx.ops.dim == 3
+    assert state["kind"].dtype == np.int8 and np.all(state["kind"] == KINDS["fluid"])
+    perm = np.random.default_rng(0).permutation(512)
+    state["kind"][:5] = KINDS["wall"]
+    ctx.permute(perm)
+    assert np.array_equal(np.sort(np.flatnonzero(state["kind"] == KINDS["wall"])),
+                          np.sort(np.flatnonzero(np.isin(perm, np.arange(5)))))
+
+
+def test_the_run_step_reaches_the_kalman_policy():
+    """``dt`` goes from the run to the operator service (no injection by the run loop): with
+    time.dt = 2.5e-4 the Kalman Q = q dt uses that step, not the option's default 1e-3."""
+    from taichi_sph2.config.build import build_spec
+    from taichi_sph2.scenes.runner import build
+
+    spec, _ = build_spec(compose_cfg(["scene=taylor_green_kinematic", "debug=tiny",
+                                      "regularizer=kalman", "time.dt=2.5e-4"]))
+    assert "dt" not in spec.regularizer_options
+    _, _, _, ctx = build(spec)
+    assert ctx.dt == 2.5e-4 and ctx.ops.reg.dt == 2.5e-4

@@ -51,3 +51,13 @@ TINY_RATIO = 1.5
 #: and any real change of numerics is far larger.
 GOLDEN_REL = 1e-12
 GOLDEN_ABS = 1e-14
+
+#: debug=tiny on the 3D ABC flow (dx = 0.25: 8 particles per period, k dx = pi/4, 512
+#: particles): the full inverse's errors at t > 0 are 0.003-0.30 (err_grad_p the largest, then
+#: err_p 0.28 and err_grad_vx 0.11), so a sound 3D run stays below 0.4; a blow-up, a wrong
+#: dimension or a wrong exact derivative is off by O(1).
+TINY_ERR_MAX_3D = 0.4
+
+#: The 8000-particle ABC flow at t = 0 (issue #15's bar): ERR lap u_x below 0.02 (observed
+#: 0.0092 on the lattice with h = 1.2 dx).
+ABC_LAP_T0_MAX = 0.02

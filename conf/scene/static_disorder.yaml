@@ -1,7 +1,8 @@
 defaults:
-  - base_scene
+  - base_static_disorder
   - _self_
 # Frozen perturbed lattice on the periodic unit square, one evaluation (docs/metrics.md §3.1).
+_target_: taichi_sph2.scenes.static_disorder.StaticDisorder
 name: static_disorder
 n: 40             # [particles per axis] dx = 1/n m
 eps: 0.3          # [dx] perturbation amplitude, eps dx U[-1/2, 1/2]^2

@@ -1,8 +1,9 @@
 defaults:
-  - base_scene
+  - base_taylor_green
   - _self_
 # The paper's experiment (seed Table 1; docs/isph.md §10): dynamic ISPH on periodic [-1,1]^2,
 # U=1, nu=1e-3, rho=1, dx=0.05 (1600 particles), k=pi (not stated in the paper), no shifting.
+_target_: taichi_sph2.scenes.taylor_green.TaylorGreenScene
 name: taylor_green
 dx: 0.05                 # [m] particle spacing (40 x 40 particles)
 U: 1.0                   # [m/s]

@@ -1,8 +1,9 @@
 defaults:
-  - base_scene
+  - base_taylor_green
   - _self_
 # Kinematic surrogate (docs/metrics.md §3.2): particles advected by the exact velocity (RK4),
 # operators applied to the exact field at the particle positions. No pressure, no solver.
+_target_: taichi_sph2.scenes.taylor_green.TaylorGreenScene
 name: taylor_green_kinematic
 dx: 0.05                 # [m] particle spacing (40 x 40 particles)
 U: 1.0                   # [m/s]

@@ -14,6 +14,7 @@ class SinField:
 
     k: float = 2 * np.pi
     U: float = 1.0
+    metrics = ("operators",)  # docs/metrics.md §4: operator errors only
 
     def F(self, t):
         return 1.0
@@ -48,6 +49,7 @@ class QuadraticField:
     centre: float = 0.5
     U: float = 1.0
     k: float = 1.0
+    metrics = ("operators",)
 
     def F(self, t):
         return 1.0

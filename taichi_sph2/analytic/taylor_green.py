@@ -16,6 +16,8 @@ class TaylorGreen:
     nu: float = 1e-3
     k: float = np.pi
     rho: float = 1.0
+    #: metrics this solution supports (docs/metrics.md §4): operator errors of u, flow errors
+    metrics = ("operators", "flow")
 
     def F(self, t):
         return np.exp(-2.0 * self.nu * self.k**2 * t)
@@ -29,6 +31,16 @@ class TaylorGreen:
     def pressure(self, x, t):
         k = self.k
         return -self.rho * self.U**2 / 4 * (np.cos(2 * k * x[:, 0]) + np.cos(2 * k * x[:, 1])) * self.F(t) ** 2
+
+    def grad_p(self, x, t):
+        """``rho U^2 k / 2 (sin 2kx, sin 2ky) F^2``."""
+        k, F2 = self.k, self.F(t) ** 2
+        return 0.5 * self.rho * self.U**2 * k * np.stack(
+            [np.sin(2 * k * x[:, 0]), np.sin(2 * k * x[:, 1])], axis=1) * F2
+
+    def umax(self, t):
+        """max |u| = U F."""
+        return self.U * self.F(t)
 
     def grad_u(self, x, t):
         """Gradient of the x-velocity u: (du/dx, du/dy)."""

@@ -1,12 +1,15 @@
 """Structured-config schemas (Hydra ConfigStore) for every group, so a wrong type, an unknown
-key or a misspelt option fails at composition, before ``ti.init`` (docs/index.md §2).
+key or a misspelt option fails at composition, before ``ti.init`` (docs/index.md §2). The
+scene group has no union schema: each scene class brings its own config dataclass, stored as
+``scene/base_<name>`` (the scene files' defaults) and checked again in build against the
+class the file's ``_target_`` names.
 Ranges and allowed values are checked in :mod:`taichi_sph2.config.build`, also before any work,
 and so are keys added with ``+`` (``+scene.tend=1``): every group's keys must be fields below.
 """
 
 from dataclasses import dataclass
 from dataclasses import field as dc_field
-from typing import Any, Optional
+from typing import Optional
 
 from hydra.core.config_store import ConfigStore
 
@@ -14,20 +17,7 @@ from taichi_sph2.runtime import RuntimeConfig
 from taichi_sph2.time.stepping import TimeStepping
 
 
-@dataclass
-class SceneConf:
-    name: str = "taylor_green"
-    dx: float = 0.05
-    U: float = 1.0
-    nu: float = 1.0e-3
-    rho: float = 1.0
-    k: float = 3.141592653589793
-    t_end: float = 1.0
-    n: int = 40
-    eps: float = 0.3
-    seed: int = 0
-    field: str = "sin"
-    effects: dict[str, Any] = dc_field(default_factory=dict)
+from taichi_sph2.scenes.base import SceneConf  # noqa: E402  (each scene's own config subclasses it)
 
 
 @dataclass
@@ -88,6 +78,11 @@ GROUPS = {
 
 
 def register() -> None:
+    from taichi_sph2.scenes.base import scene_classes
+
     cs = ConfigStore.instance()
     for group, node in GROUPS.items():
-        cs.store(group=group, name=f"base_{group}", node=node)
+        if group != "scene":
+            cs.store(group=group, name=f"base_{group}", node=node)
+    for cls in scene_classes().values():
+        cs.store(group="scene", name=f"base_{cls.Config.name}", node=cls.Config)

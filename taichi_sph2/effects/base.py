@@ -9,9 +9,12 @@ import numpy as np
 class ParticleState:
     """Structure-of-arrays particle state; a field exists only once something allocates it."""
 
-    def __init__(self, n: int, dim: int):
+    def __init__(self, n: int, dim: int, kind=None):
         self.n, self.dim = n, dim
         self._f: dict[str, np.ndarray] = {}
+        # particle kind per particle (taichi_sph2.scenes.base.KINDS: 0 fluid, 1 wall)
+        self._f["kind"] = (np.zeros(n, dtype=np.int8) if kind is None
+                           else np.array(kind, dtype=np.int8, copy=True))
 
     def allocate(self, name: str, shape=(), value=0.0) -> np.ndarray:
         if name not in self._f:
@@ -59,13 +62,22 @@ class StepContext:
     step_perm: object = None
 
 
+#: the phases of a step, in order; an effect declares its own (``Effect.phase``)
+PHASES = ("start", "step")
+
+
 class Effect:
     """``reads``/``writes`` name particle fields (``layout`` is the operator layout).
-    ``needs_operators`` asks the pipeline for the SPH(2) operator service."""
+    ``needs_operators`` asks the pipeline for the SPH(2) operator service. ``phase``: effects
+    of the ``start`` phase (a reorder) run before those of ``step``, wherever the config
+    lists them; within a phase, in config order. ``records``: the ``ctx.records`` keys the
+    effect writes (each becomes a metrics.csv column, in this order)."""
 
     name = "effect"
     reads: tuple[str, ...] = ()
     writes: tuple[str, ...] = ()
+    records: tuple[str, ...] = ()
+    phase = "step"
     needs_operators = False
     shapes: dict = {}
 
@@ -89,10 +101,11 @@ class Pipeline:
     viscous predictor) is therefore part of the initial state."""
 
     def __init__(self, effects: list[Effect], provided: tuple[str, ...]):
-        # a reorder runs before everything else of a step, wherever the config lists it (a
-        # Hydra override ``+scene.effects.reorder=...`` appends it at the end)
-        self.effects = ([e for e in effects if e.name == "reorder"]
-                        + [e for e in effects if e.name != "reorder"])
+        # by phase, then config order (``+scene.effects.reorder=...`` appends at the end)
+        for e in effects:
+            if e.phase not in PHASES:
+                raise ValueError(f"effects: {e.name!r} has phase {e.phase!r}, not one of {PHASES}")
+        self.effects = sorted(effects, key=lambda e: PHASES.index(e.phase))
         self.wall = {e.name: 0.0 for e in effects}
         self.check(provided)
 

@@ -7,8 +7,8 @@ permutation sorts by cell (row-major over cells of side ``cell`` times the suppo
 and is applied to *every* per-particle array: the particle state (``ids`` included, so the
 identity of each particle is kept), the operator service's history (the Kalman covariance
 and means) and the effects' own per-particle memory (``Effect.permute``). It runs first in
-a step (the pipeline puts it first wherever the scene lists it), and the layout is rebuilt
-for the new order. Results are the same up to
+a step (its phase is ``start``: the pipeline puts it first wherever the scene lists it), and
+the layout is rebuilt for the new order. Results are the same up to
 round-off (the summation order of the pair loops changes); metrics are order-independent.
 ``benchmarks/ordering.py`` measures what the order costs.
 """
@@ -30,6 +30,8 @@ class Reorder(Effect):
     name = "reorder"
     reads = ("x",)
     writes = ()
+    records = ("n_reorders",)
+    phase = "start"
     needs_operators = True  # nothing to gain without pair loops; the cell is the support radius
 
     def __init__(self, every: int = 50, cell: float = 1.0):

@@ -4,12 +4,14 @@ import numpy as np
 
 from taichi_sph2.metrics import errors as E
 
-HESS_NAMES = ("xx", "yy", "2xy")
+HESS_NAMES = {2: ("xx", "yy", "2xy"), 3: ("xx", "yy", "zz", "2xy", "2yz", "2zx")}
 
 
 def operator_metrics(exact, x, t, state) -> tuple[dict, dict]:
     """Errors of <grad u>(2), <grad u>(1), the Laplacian, NI, and the Hessian components at
-    positions ``x`` and time ``t``; returns (row, per-particle arrays for snapshots)."""
+    positions ``x`` and time ``t``; returns (row, per-particle arrays for snapshots). A Hessian
+    component that is zero in the exact solution (the ABC flow's u_x has only u_yy and u_zz)
+    is normalised by the whole exact Hessian instead (docs/metrics.md §4)."""
     F = exact.F(t)
     g_ex = exact.grad_u(x, t)
     lap_ex = exact.laplacian_u(x, t)
@@ -25,25 +27,30 @@ def operator_metrics(exact, x, t, state) -> tuple[dict, dict]:
     row.update(E.summary("e_grad_vx", e_grad))
     row.update(E.summary("e_lap_vx", e_lap))
     e_x = np.abs(state["hess_u"] - x_ex) / (exact.U * exact.k**2 * F)
-    for m, name in enumerate(HESS_NAMES):
-        row[f"err_x_{name}"] = E.rel_l2(state["hess_u"][:, m], x_ex[:, m])
+    for m, name in enumerate(HESS_NAMES[x.shape[1]]):
+        if np.any(x_ex[:, m] != 0):
+            row[f"err_x_{name}"] = E.rel_l2(state["hess_u"][:, m], x_ex[:, m])
+        else:
+            row[f"err_x_{name}"] = float(np.sqrt(np.sum(state["hess_u"][:, m] ** 2)
+                                                 / np.sum(x_ex**2)))
     return row, {"e_grad": e_grad, "e_lap": e_lap, "e_x": e_x}
 
 
-def flow_metrics(exact, x, t, u, p=None, grad_p=None, t_p=None, rho=1.0, area=4.0) -> dict:
+def flow_metrics(exact, x, t, u, volume, p=None, grad_p=None, t_p=None, rho=1.0) -> dict:
     """Velocity/pressure errors, decay and energy; PySPH-compatible ``l1``, ``linf``, ``p_l1``
-    (docs/metrics.md §4.4: linf = |max|v| - U F| / U F; l1 = mean||v| - |v_e|| / mean|v_e|;
-    p_l1 = mean|p - p_mean - p_e| / max|p_e|)."""
+    (docs/metrics.md §4.4: linf = |max|v| - max|v_e|| / max|v_e|; l1 = mean||v| - |v_e|| /
+    mean|v_e|; p_l1 = mean|p - p_mean - p_e| / max|p_e|). ``volume``: the periodic box's
+    area or volume; the exact grad p comes from the solution (``exact.grad_p``)."""
     u_ex = exact.velocity(x, t)
     speed, speed_ex = np.linalg.norm(u, axis=1), np.linalg.norm(u_ex, axis=1)
-    umax_ex = exact.U * exact.F(t)
+    umax_ex = exact.umax(t)
     row = {
         "err_u": E.rel_l2(u, u_ex),
         "umax": float(speed.max()), "umax_exact": float(umax_ex),
         "linf": float(abs(speed.max() - umax_ex) / umax_ex),
         "l1": float(np.mean(np.abs(speed - speed_ex)) / np.mean(speed_ex)),
-        "ke": float(0.5 * rho * np.sum(speed**2) * area / len(x)),
-        "ke_exact": float(exact.kinetic_energy(t, area)) if hasattr(exact, "kinetic_energy") else np.nan,
+        "ke": float(0.5 * rho * np.sum(speed**2) * volume / len(x)),
+        "ke_exact": float(exact.kinetic_energy(t, volume)) if hasattr(exact, "kinetic_energy") else np.nan,
     }
     if p is not None:
         tp = t if t_p is None else t_p
@@ -52,11 +59,7 @@ def flow_metrics(exact, x, t, u, p=None, grad_p=None, t_p=None, rho=1.0, area=4.
         row["p_l1"] = float(np.mean(np.abs(p - p.mean() - p_ex)) / np.max(np.abs(p_ex)))
         row["err_p"] = E.rel_l2(p - p.mean(), p_ex)
     if grad_p is not None:
-        tp = t if t_p is None else t_p
-        k, F2 = exact.k, exact.F(tp) ** 2
-        gp_ex = 0.5 * exact.rho * exact.U**2 * k * np.stack(
-            [np.sin(2 * k * x[:, 0]), np.sin(2 * k * x[:, 1])], axis=1) * F2
-        row["err_grad_p"] = E.rel_l2(grad_p, gp_ex)
+        row["err_grad_p"] = E.rel_l2(grad_p, exact.grad_p(x, t if t_p is None else t_p))
     return row
 
 

@@ -1,18 +1,125 @@
-"""Scene descriptions: the initial layout, the exact solution and the domain."""
+"""Scenes as classes (docs/isph.md §10): each declares its dimension, its own config (a
+dataclass: the Hydra scene file names the class by ``_target_`` and may set only its fields),
+its particle kinds, its initial state, its exact solution (with the metrics it supports) and
+its effects (the config's ``effects``, in order).
 
-from dataclasses import dataclass
+A new scene is a new module with a :class:`Scene` subclass and a ``conf/scene/<name>.yaml``
+whose ``_target_`` is the class (CONTRIBUTING.md shows one). Everything here is NumPy: a scene
+is built once more, before any work, to validate its parameters (docs/index.md §2); importing a
+scene module imports no Taichi (the config schema imports them all)."""
+
+from dataclasses import dataclass, field, fields
+from typing import Any
 
 import numpy as np
 
-from taichi_sph2.particles.domain import Domain
+#: particle kinds (``ParticleState["kind"]``); only fluid particles exist so far
+KINDS = {"fluid": 0, "wall": 1}
 
 
 @dataclass
 class SceneSetup:
     x: np.ndarray
     V: np.ndarray
-    domain: Domain
+    domain: object  # taichi_sph2.particles.domain.Domain
     exact: object
     dx: float
     t_end: float
     initial: dict  # field name -> callable(x) for fields the pipeline allocates
+    kind: np.ndarray | None = None  # per particle, values of KINDS (None: all fluid)
+
+    def __post_init__(self):
+        if self.kind is None:
+            self.kind = np.full(len(self.x), KINDS["fluid"], dtype=np.int8)
+
+    @property
+    def dim(self) -> int:
+        return self.x.shape[1]
+
+    @property
+    def volume(self) -> float:
+        """The periodic box's area (2D) or volume (3D)."""
+        return float(np.prod(self.domain.length))
+
+
+@dataclass
+class SceneConf:
+    """The keys every scene has; a scene's own config subclasses it."""
+
+    _target_: str = ""
+    name: str = ""
+    t_end: float = 0.0
+    effects: dict[str, Any] = field(default_factory=dict)
+
+
+class Scene:
+    """Base class: ``Config`` (a :class:`SceneConf` subclass), ``dim`` and ``kinds``;
+    ``setup(cfg)`` validates the plain config values and returns a :class:`SceneSetup`."""
+
+    Config = SceneConf
+    dim = 2
+    kinds: tuple[str, ...] = ("fluid",)
+
+    @classmethod
+    def keys(cls) -> list[str]:
+        return [f.name for f in fields(cls.Config)]
+
+    @classmethod
+    def setup(cls, cfg: dict) -> SceneSetup:  # pragma: no cover
+        raise NotImplementedError
+
+
+def positive(name, value, strict=True):
+    """Raise ``ValueError`` naming the key unless ``value`` is finite and > 0 (>= 0)."""
+    ok = np.isfinite(value) and (value > 0 if strict else value >= 0)
+    if not ok:
+        raise ValueError(f"{name}={value} must be {'> 0' if strict else '>= 0'}")
+
+
+def periodic_box_lattice(dx: float, dim: int, lower=-1.0, length=2.0):
+    """The cell-centred lattice on the periodic box ``[lower, lower + length]^dim`` with
+    ``V = dx^dim`` (``scene.dx`` must divide the box length)."""
+    from taichi_sph2.particles.domain import Domain
+    from taichi_sph2.particles.lattice import lattice
+
+    n = int(round(length / dx))
+    if n < 1 or abs(n * dx - length) > 1e-9:
+        raise ValueError(f"scene.dx={dx} must divide the box length {length:g}")
+    x = lattice([n] * dim, dx, lower=[lower] * dim)
+    domain = Domain(dim, (lower,) * dim, (length,) * dim, (True,) * dim)
+    v = dx
+    for _ in range(dim - 1):
+        v *= dx
+    return x, np.full(len(x), v), domain
+
+
+def scene_class(target: str) -> type:
+    """The :class:`Scene` subclass a config's ``_target_`` names (``module.Class``)."""
+    import importlib
+
+    mod, _, name = str(target).rpartition(".")
+    try:
+        cls = getattr(importlib.import_module(mod), name)
+    except (ImportError, AttributeError, ValueError) as exc:
+        raise ValueError(f"scene._target_={target!r} is not an importable scene class "
+                         f"({exc})") from exc
+    if not (isinstance(cls, type) and issubclass(cls, Scene)):
+        raise ValueError(f"scene._target_={target!r} is not a taichi_sph2 Scene class")
+    return cls
+
+
+def scene_classes() -> dict[str, type]:
+    """Every Scene subclass in :mod:`taichi_sph2.scenes` (``module.Class`` -> class)."""
+    import importlib
+    import pkgutil
+
+    import taichi_sph2.scenes as pkg
+
+    out = {}
+    for m in pkgutil.iter_modules(pkg.__path__):
+        mod = importlib.import_module(f"{pkg.__name__}.{m.name}")
+        for obj in vars(mod).values():
+            if isinstance(obj, type) and issubclass(obj, Scene) and obj is not Scene \
+                    and obj.__module__ == mod.__name__:
+                out[f"{obj.__module__}.{obj.__qualname__}"] = obj
+    return out

@@ -1,6 +1,8 @@
-"""The run loop shared by every scene: builds the pipeline from the scene's effect list,
-allocates only what those effects write, steps in time, writes metrics rows and snapshots as
-they come, and ends with a status (ok, diverged, interrupted) instead of raising."""
+"""The run loop shared by every scene (docs/isph.md §9): builds the pipeline from the scene's
+effect list, allocates only what those effects write, steps in time, hands every metrics
+sample to the scene's observers (:mod:`taichi_sph2.metrics.observers`), writes rows and
+snapshots as they come, and ends with a status (ok, diverged, interrupted) instead of raising.
+Nothing here knows a scene, an effect or a regularizer by name."""
 
 import time
 from dataclasses import dataclass, field
@@ -8,20 +10,18 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from taichi_sph2.effects import ParticleState, Pipeline, StepContext, make_effect
-from taichi_sph2.metrics.operators import flow_metrics, layout_metrics, operator_metrics
-from taichi_sph2.regularizers import regularizer_class
+from taichi_sph2.metrics.observers import Sample, observe, observers_for
 from taichi_sph2.time.stepping import TimeStepping
-
-SCENES = ("taylor_green", "taylor_green_kinematic", "taylor_green_shifted", "static_disorder")
 
 
 @dataclass
 class RunSpec:
     """Plain values built by :mod:`taichi_sph2.config.build` (no config objects below it)."""
 
-    scene: str
+    scene: str  # the scene's name (scene.name)
     scene_params: dict
     effects: dict  # ordered: effect name -> parameters
+    scene_class: type | None = None  # the Scene subclass scene._target_ names
     kernel: str = "wendland_c2"
     h_over_dx: float = 1.2
     regularizer: str = "none"
@@ -37,35 +37,36 @@ class RunSpec:
 
 
 def _setup(spec: RunSpec):
-    if spec.scene.startswith("taylor_green"):
-        from taichi_sph2.scenes.taylor_green import setup
-    elif spec.scene == "static_disorder":
-        from taichi_sph2.scenes.static_disorder import setup
-    else:
-        raise ValueError(f"scene.name={spec.scene!r} is not one of {SCENES}")
-    return setup(spec.scene_params)
+    """The scene's particles, domain and exact solution (NumPy only)."""
+    if spec.scene_class is None:
+        raise ValueError(f"scene {spec.scene!r}: no scene class (scene._target_)")
+    return spec.scene_class.setup(spec.scene_params)
+
+
+def _operators(spec, sc, h, dt):
+    """The operator service in the scene's dimension, given the run's ``dt`` (kalman's
+    Q = q dt: the step the run will take)."""
+    from taichi_sph2.operators.service import Operators
+
+    return Operators(sc.dim, spec.kernel, spec.regularizer, spec.regularizer_options, h, sc.dx,
+                     sc.domain, spec.capacity, lam_A=spec.lam_A, on_overflow=spec.on_overflow,
+                     dt=dt)
 
 
 def build(spec: RunSpec):
     """Scene, state, pipeline and context; nothing is allocated for effects not named."""
     sc = _setup(spec)
-    state = ParticleState(len(sc.x), sc.x.shape[1])
+    state = ParticleState(len(sc.x), sc.dim, kind=sc.kind)
     state["x"] = sc.x.copy()
     state["V"] = sc.V.copy()
     state["ids"] = np.arange(len(sc.x))
     effects = [make_effect(name, **(params or {})) for name, params in spec.effects.items()]
-    pipeline = Pipeline(effects, provided=("x", "V", "ids") + tuple(sc.initial))
+    pipeline = Pipeline(effects, provided=("x", "V", "ids", "kind") + tuple(sc.initial))
     h = spec.h_over_dx * sc.dx
     dt, n_steps = spec.time.resolve(sc.t_end, sc.exact, h)  # CFL mode resolves it from the scene
     ctx = StepContext(exact=sc.exact, wrap=sc.domain.wrap, dt=dt, n_steps=n_steps)
-    reg_options = dict(spec.regularizer_options)
-    if "dt" in regularizer_class(spec.regularizer, reg_options).option_keys:
-        reg_options.setdefault("dt", dt)  # kalman's Q = q dt: the step the run will take
     if pipeline.needs_operators:
-        from taichi_sph2.operators.service import Operators
-
-        ctx.ops = Operators(2, spec.kernel, spec.regularizer, reg_options, h, sc.dx, sc.domain,
-                            spec.capacity, lam_A=spec.lam_A, on_overflow=spec.on_overflow)
+        ctx.ops = _operators(spec, sc, h, dt)
     pipeline.setup(state, ctx)
     for name, init in sc.initial.items():
         if name in state:
@@ -99,6 +100,7 @@ def run(spec: RunSpec, on_row=None, on_snapshot=None, should_stop=lambda: False,
 
 def _loop(spec, sc, state, pipeline, ctx, n_steps, dt, every, out_steps, on_row, on_snapshot,
           should_stop, t_wall0, on_step=None):
+    observers = observers_for(sc.exact)
     for step in range(n_steps + 1):
         t = step * dt
         ctx.t, ctx.step = t, step
@@ -125,7 +127,8 @@ def _loop(spec, sc, state, pipeline, ctx, n_steps, dt, every, out_steps, on_row,
         if step == 0:
             first_step_s = time.perf_counter() - t_wall0
         if ctx.is_sample_step:
-            row, arrays = _row(spec, sc, state, ctx, pipeline, t, step, x_n, u_n, step in out_steps)
+            row, arrays = _row(spec, sc, state, ctx, pipeline, t, step, x_n, u_n, step in out_steps,
+                               observers)
             row["wall_total_s"] = time.perf_counter() - t_wall0
             row["wall_first_step_s"] = first_step_s  # includes kernel compilation
             if on_row:
@@ -141,30 +144,10 @@ def _loop(spec, sc, state, pipeline, ctx, n_steps, dt, every, out_steps, on_row,
     return "ok", {}
 
 
-def _row(spec, sc, state, ctx, pipeline, t, step, x_n, u_n, is_output):
+def _row(spec, sc, state, ctx, pipeline, t, step, x_n, u_n, is_output, observers=None):
+    """One metrics row: time, step, then every observer's columns (metrics.observers)."""
     row = {"t": round(t, 12), "step": step, "output": bool(is_output)}
-    arrays = {}
-    if "grad_u" in state:
-        r, arrays = operator_metrics(sc.exact, x_n, t, state)
-        row.update(r)
-    if u_n is not None and hasattr(sc.exact, "pressure"):
-        p = state["p"] if "p" in state else None
-        gp = state["grad_p"] if "grad_p" in state else None
-        row.update(flow_metrics(sc.exact, x_n, t, u_n, p, gp, t_p=t + ctx.dt,
-                                rho=getattr(sc.exact, "rho", 1.0)))
-        arrays["u"] = u_n
-        if p is not None:
-            arrays["p"] = p.copy()
-    if ctx.ops is not None and ctx.ops.layout is not None:
-        row.update(layout_metrics(ctx.ops.layout))
-        for k in ("lam", "cond", "dH", "flags"):
-            arrays[k] = ctx.ops.layout[k].copy()
-    if "div_u_star" in state:
-        row["div_u_star_max"] = float(np.max(np.abs(state["div_u_star"])))
-    for k in ("ppe_iterations", "ppe_residual", "ppe_converged", "ppe_negative_coefficients",
-              "n_reorders"):
-        if k in ctx.records:
-            row[k] = ctx.records[k]
-    for name, w in pipeline.wall.items():
-        row[f"wall_{name}_s"] = w
+    s = Sample(t=t, state=state, ctx=ctx, pipeline=pipeline, x=x_n, u=u_n, exact=sc.exact,
+               volume=sc.volume)
+    arrays = observe(observers if observers is not None else observers_for(sc.exact), s, row)
     return row, arrays

@@ -27,7 +27,7 @@ template: |
   == Groups (group=option) ==
     scene        what is simulated and which effects run:
                  taylor_green (default), taylor_green_kinematic, taylor_green_shifted,
-                 static_disorder
+                 static_disorder, abc_flow, abc_flow_kinematic (3D)
     regularizer  the moment-matrix inverse:
                  none (default), fixed, fixed_lam1e-1 ... fixed_lam1e-6, adaptive,
                  adaptive_paper, adaptive_operator_prior, kalman, kalman_ungated, tsvd,
@@ -43,6 +43,9 @@ template: |
                  oracle_holdout, oracle_static
     sweep        ready-made sweeps: lambda, regularizers, resolution
     debug        small fast runs: tiny
+    debug_scene  each scene's debug=tiny sizes (chosen with debug=tiny): tiny_taylor_green,
+                 tiny_taylor_green_kinematic, tiny_taylor_green_shifted, tiny_static_disorder,
+                 tiny_abc_flow, tiny_abc_flow_kinematic
     launcher     where sweeps run: joblib, submitit_local, slurm, ray
 
   == Settings (key=value) ==

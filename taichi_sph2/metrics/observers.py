@@ -1,0 +1,113 @@
+"""Metrics as observers (docs/metrics.md §4): each observer turns one sample of a run into
+metrics columns and snapshot arrays. A scene's exact solution names the metrics it supports
+(``exact.metrics``: ``"operators"``, ``"flow"``); the layout, field, record and timing
+observers run for every scene. Every record an effect writes into ``ctx.records`` reaches
+metrics.csv, in the order the effects declare (``Effect.records``), then as written."""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from taichi_sph2.metrics.operators import flow_metrics, layout_metrics, operator_metrics
+
+
+@dataclass
+class Sample:
+    """One metrics sample: the state after the step, ``x``/``u`` at its start (x^n, u^n)."""
+
+    t: float
+    state: object
+    ctx: object
+    pipeline: object
+    x: np.ndarray
+    u: np.ndarray | None
+    exact: object
+    volume: float
+
+
+class Observer:
+    supports = None  # the metric family of the exact solution it needs (None: every scene)
+
+    def observe(self, s: Sample) -> tuple[dict, dict]:  # pragma: no cover
+        raise NotImplementedError
+
+
+class OperatorErrors(Observer):
+    """Operator errors of the x-velocity against the exact solution, where an effect wrote them."""
+
+    supports = "operators"
+
+    def observe(self, s):
+        if "grad_u" not in s.state:
+            return {}, {}
+        return operator_metrics(s.exact, s.x, s.t, s.state)
+
+
+class FlowErrors(Observer):
+    """Velocity, pressure and energy errors; the pressure at t + dt (it projects u^{n+1})."""
+
+    supports = "flow"
+
+    def observe(self, s):
+        if s.u is None:
+            return {}, {}
+        st = s.state
+        p = st["p"] if "p" in st else None
+        gp = st["grad_p"] if "grad_p" in st else None
+        row = flow_metrics(s.exact, s.x, s.t, s.u, s.volume, p, gp, t_p=s.t + s.ctx.dt,
+                           rho=getattr(s.exact, "rho", 1.0))
+        arrays = {"u": s.u}
+        if p is not None:
+            arrays["p"] = p.copy()
+        return row, arrays
+
+
+class LayoutStats(Observer):
+    def observe(self, s):
+        ops = s.ctx.ops
+        if ops is None or ops.layout is None:
+            return {}, {}
+        return layout_metrics(ops.layout), {k: ops.layout[k].copy()
+                                            for k in ("lam", "cond", "dH", "flags")}
+
+
+class FieldStats(Observer):
+    def observe(self, s):
+        if "div_u_star" not in s.state:
+            return {}, {}
+        return {"div_u_star_max": float(np.max(np.abs(s.state["div_u_star"])))}, {}
+
+
+class Records(Observer):
+    """Every ``ctx.records`` entry of the step: declared ones first, in pipeline order."""
+
+    def observe(self, s):
+        rec = s.ctx.records
+        order = [k for e in s.pipeline.effects
+                 for k in e.records]
+        return {k: rec[k] for k in [*order, *rec] if k in rec}, {}
+
+
+class WallTimes(Observer):
+    def observe(self, s):
+        return {f"wall_{name}_s": w for name, w in s.pipeline.wall.items()}, {}
+
+
+OBSERVERS = (OperatorErrors, FlowErrors, LayoutStats, FieldStats, Records, WallTimes)
+
+
+def observers_for(exact) -> list[Observer]:
+    """The observers a scene's exact solution supports (all the others run for every scene)."""
+    have = set(getattr(exact, "metrics", ()))
+    return [cls() for cls in OBSERVERS if cls.supports is None or cls.supports in have]
+
+
+def observe(observers, s: Sample, row: dict) -> dict:
+    """Add every observer's columns to ``row`` (a name already there is kept); the arrays."""
+    arrays = {}
+    for o in observers:
+        r, a = o.observe(s)
+        for k, v in r.items():
+            row.setdefault(k, v)
+        arrays.update(a)
+    return arrays
