@@ -453,3 +453,18 @@ def test_compile_time_attributes_key_the_compiled_policy():
     assert np.allclose(two, 2.0 * one, rtol=1e-12, atol=0)
     with pytest.raises(Exception):
         lap(Leaky(2, 3.0))
+
+
+def test_config_schema_lists_every_regularizer_option():
+    """Each option a regularizer accepts is a field of the Hydra schema (so the config group
+    can set it) and the schema has no field that no regularizer reads (CONTRIBUTING.md: a new
+    option name is added to RegularizerConf once)."""
+    from dataclasses import fields
+
+    from taichi_sph2.config.schema import RegularizerConf
+    from taichi_sph2.regularizers import REGULARIZERS
+
+    schema = {f.name for f in fields(RegularizerConf)} - {"name", "rule"}
+    accepted = {k for cls in REGULARIZERS.values() for k in cls.option_keys} - {"dt"}
+    assert accepted - schema == set(), "options missing from RegularizerConf"
+    assert schema - accepted == set(), "RegularizerConf fields no regularizer reads"

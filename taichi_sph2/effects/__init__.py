@@ -24,17 +24,14 @@ def make_effect(name: str, **params) -> Effect:
 
 
 def _load():
-    from taichi_sph2.effects import (  # noqa: F401  (registration side effect)
-        exact_advection,
-        exact_operators,
-        layout,
-        position_update,
-        pressure_correction,
-        pressure_projection,
-        reorder,
-        shifting,
-        viscosity,
-    )
+    """Import every module of this package once: each registers its effect (``@register``),
+    so a new effect is one new file (CONTRIBUTING.md)."""
+    import importlib
+    import pkgutil
+
+    for mod in pkgutil.iter_modules(__path__):
+        if mod.name != "base":
+            importlib.import_module(f"{__name__}.{mod.name}")
 
 
 __all__ = ["EFFECTS", "Effect", "ParticleState", "Pipeline", "StepContext", "make_effect"]
