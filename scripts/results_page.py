@@ -3,8 +3,15 @@
     python -m taichi_sph2 experiment=paper_tgv_kinematic hydra.sweep.dir=runs/kin
     python -m taichi_sph2 experiment=paper_tgv hydra.sweep.dir=runs/dyn
     python -m taichi_sph2 -m scene=taylor_green_shifted regularizer=none,adaptive_paper,fixed_lam1e-4,kalman,kalman_ungated,conditioning study=tgv_shifted hydra.sweep.dir=runs/shift
-    for d in kin dyn shift; do python -m analysis report runs/$d -o runs/$d/report; done
-    python scripts/results_page.py runs/kin/report runs/dyn/report runs/shift/report > docs/results.md
+    python -m taichi_sph2 -m experiment=abc_kinematic hydra.sweep.dir=runs/abc_kin
+    python -m taichi_sph2 -m experiment=abc_dynamic hydra.sweep.dir=runs/abc_dyn
+    for d in kin dyn shift abc_kin abc_dyn; do python -m analysis report runs/$d -o runs/$d/report; done
+    python scripts/results_page.py runs/kin/report runs/dyn/report runs/shift/report \
+        runs/abc_kin/report runs/abc_dyn/report > docs/results.md
+
+Run from the repository root: the 3D columns read each run's metrics.csv (every 0.01 s) through
+the ``run_dir`` of the report's err_summary.csv. Without the last two arguments the 3D section
+is left out.
 """
 
 import sys
@@ -31,11 +38,13 @@ def kinematic(rep: Path):
     return "\n".join(out)
 
 
-def per_time_table(rep: Path, times, cols, status_with_time=True):
-    """One row per regularizer: its status and ``cols`` joined by " / " at each time."""
+def per_time_table(rep: Path, times, cols, status_with_time=True, extra=()):
+    """One row per regularizer: its status and ``cols`` joined by " / " at each time; then
+    one cell per ``(header, fn)`` of ``extra``, ``fn(metrics of the run)``."""
     s = pd.read_csv(rep / "err_summary.csv")
-    out = ["| regularizer | status | " + " | ".join(f"t={t:g}" for t in times) + " |",
-           "|---|---|" + "---|" * len(times)]
+    out = ["| regularizer | status | " + " | ".join([f"t={t:g}" for t in times]
+                                                  + [h for h, _ in extra]) + " |",
+           "|---|---|" + "---|" * (len(times) + len(extra))]
     for label, g in s.groupby("label"):
         st, tf = g["status"].iloc[0], g["t_fail"].iloc[0]
         status = f"{st} at t = {tf:g} s" if st != "ok" and status_with_time else st
@@ -43,6 +52,9 @@ def per_time_table(rep: Path, times, cols, status_with_time=True):
         for t in times:
             r = g[(g["t"] - t).abs() < 1e-9]
             cells.append("–" if r.empty else " / ".join(fmt(r[c].iloc[0]) for c in cols))
+        if extra:
+            m = pd.read_csv(Path(g["run_dir"].iloc[0]) / "metrics.csv")
+            cells += [fn(m) for _, fn in extra]
         out.append(f"| {label} | {status} | " + " | ".join(cells) + " |")
     return "\n".join(out)
 
@@ -55,9 +67,76 @@ def dynamic(rep: Path, times):
     return per_time_table(rep, times, ("err_grad_vx", "err_lap_vx", "err_u"))
 
 
-def main(kin, dyn, shift):
+def onset(m, col="err_lap_vx", level=0.1):
+    """First metrics time with ``col`` above ``level`` ("never" if none)."""
+    hit = m[m[col] > level]
+    return "never" if hit.empty else f"{hit['t'].iloc[0]:g}"
+
+
+def peak(m):
+    """Largest ERR ∇u / ERR ∇²u / max κ over the metrics rows, and when ∇²u peaks."""
+    t = m["t"][m["err_lap_vx"].idxmax()]
+    return " / ".join(fmt(m[c].max()) for c in ("err_grad_vx", "err_lap_vx", "cond_max")) + \
+        f" (∇²u at t = {t:g})"
+
+
+ONSET = ("first t with ERR ∇²u > 0.1", onset)
+
+
+def abc(kin: Path, dyn: Path):
+    """The 3D section (issue #15): the ABC flow, kinematic and dynamic."""
+    return f"""
+## 3D: ABC flow (docs/metrics.md §1.4, §3.6)
+
+Periodic [-1,1]³, A = B = C = 1, k = π, Δx = 0.1 (N = 8000), h = 1.2Δx, Δt = 1e-3 s, runs
+made with commit 89674ee; errors of u_x as for the TGV. The last columns read every
+metrics row (every 0.01 s), not only the output times.
+
+### Kinematic (`experiment=abc_kinematic`)
+
+Exact advection, operators on the exact field (ERR u is 0 by construction). Per cell:
+ERR ∇u (2) / ERR ∇²u / max κ(M).
+
+{per_time_table(kin, (0.1, 0.2, 0.5, 1.0), ("err_grad_vx", "err_lap_vx", "cond_max"),
+                extra=(("peak over the run", peak), ONSET))}
+
+The layout stays near the lattice to t ≈ 0.25 s (max κ 5.9 → 10); max κ(M) then bursts to
+4.7e3 at t = 0.35 s and 2.4e4 at t = 0.77 s, while the median stays below 10: a few particles
+squeezed by the chaotic ABC streamlines, the 3D counterpart of the TGV breakdown. The full
+inverse follows each burst (ERR ∇²u 8.2, ERR ∇u 1.3 at t = 0.77 s) and recovers in between,
+so the output times alone hide it. The fixed λ = 1e-4 and the Kalman history (`adaptive`)
+remove the bursts and are the best, within 20 % of each other (peak ERR ∇²u 0.055 and
+0.048); the paper's `adaptive_paper` removes them too, but its zero prior costs 1.2-3.3x on
+∇²u against the best at every output time (0.0156 vs 0.0097 at t = 0.2 s, before any burst)
+and is worse than the full inverse at t = 0.5 and 1 s. ERR ∇u from SPH(1) (0.049 at
+t = 0.5 s) is the same for every regularizer, about 2x that of SPH(2).
+
+![ABC kinematic](figures/fig3_errors_abc_flow_kinematic.png)
+
+### Dynamic ISPH, no shifting (`experiment=abc_dynamic`)
+
+Per cell: ERR ∇u / ERR ∇²u / ERR u / max κ(M).
+
+{per_time_table(dyn, (0.1, 0.2, 0.3, 0.4), ("err_grad_vx", "err_lap_vx", "err_u", "cond_max"),
+                extra=(ONSET,))}
+
+To t = 0.3 s all four agree (ERR u 2.2e-3, the Laplacian of `adaptive_paper` 1.8x worse);
+then every variant breaks down, as the 2D TGV does at t ≈ 0.27 s: `none`, the fixed λ and the
+Kalman history between t = 0.30 and 0.31 s, from a layout whose max κ(M) is only 28, the
+paper's `adaptive_paper` 0.02-0.04 s later (ERR ∇²u > 0.1 at 0.33 s, ERR u 0.29 at 0.35 s).
+`none` and `adaptive` cross the divergence threshold (0.33 s, 0.40 s); the fixed λ and
+`adaptive_paper` stay below it, hence "ok", but with ERR u of 3-7 at t = 0.4 s they have broken
+down as well. As in 2D, regularizing M_i delays the breakdown by a few hundredths of a second
+at most; that it starts at a modest κ(M) points, as in 2D, to the projection on the degenerating
+layout rather than to the inverse of M_i (not checked here with the classical operators).
+
+![ABC dynamic](figures/fig3_errors_abc_flow.png)
+"""
+
+
+def main(kin, dyn, shift, abc_kin=None, abc_dyn=None):
     kin, dyn, shift = map(Path, (kin, dyn, shift))
-    print(f"""# Results: the paper's Taylor-Green experiments, produced by the package
+    print(f"""# Results: the Taylor-Green experiments and the 3D ABC flow, produced by the package
 
 Produced by the commands in `scripts/results_page.py` (its docstring); the runs were made with
 commit 026e3cb (the shifted `kalman`/`kalman_ungated` runs: e463be6, after the shifting fix),
@@ -116,8 +195,8 @@ Per cell: ERR ∇u / ERR ∇²u / ERR u.
 {dynamic(shift, (0.29, 0.5, 1.0))}
 
 ![shifted](figures/fig3_errors_taylor_green_shifted.png)
-""")
+{abc(Path(abc_kin), Path(abc_dyn)) if abc_kin else ""}""")
 
 
 if __name__ == "__main__":
-    main(*sys.argv[1:4])
+    main(*sys.argv[1:6])

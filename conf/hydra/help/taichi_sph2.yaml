@@ -40,7 +40,7 @@ template: |
     runtime      Taichi backend: cpu (default, f64), cuda
     neighbors    neighbour search: cell_list (default)
     experiment   named studies (sweeps): paper_tgv, paper_tgv_kinematic, oracle_kinematic,
-                 oracle_holdout, oracle_static
+                 oracle_holdout, oracle_static, abc_kinematic, abc_dynamic (3D)
     sweep        ready-made sweeps: lambda, regularizers, resolution
     debug        small fast runs: tiny
     debug_scene  each scene's debug=tiny sizes (chosen with debug=tiny): tiny_taylor_green,
