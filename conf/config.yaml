@@ -10,6 +10,7 @@ defaults:
   - output: default
   - runtime: cpu
   - neighbors: cell_list
+  - objective: default
   - experiment: null
   - sweep: null
   - debug: null
@@ -18,13 +19,18 @@ defaults:
   - override hydra/help: taichi_sph2
 
 study: ${scene.name}
+# Continue a run (docs/metrics.md, "Checkpoint and restart"): a checkpoint file
+# (<run>/checkpoints/step_<n>.npz) or a run directory (its latest checkpoint); the run goes on
+# in that directory. auto: the run directory's latest checkpoint if it has one, else a fresh run.
+restart: null
 
 hydra:
   callbacks:
-    run_dir_guard:   # refuse a reused run/sweep dir; summary of out-of-process sweeps
+    run_dir_guard:   # refuse a reused run/sweep dir (but a restart's own); sweep summaries
       _target_: taichi_sph2.callbacks.RunDirGuard
-  run:
-    dir: runs/${study}/${now:%Y-%m-%d_%H-%M-%S}
+  run:   # restart=PATH: the checkpoint's run directory
+    dir: ${ts2_run_dir:${restart},'runs/${study}/${now:%Y-%m-%d_%H-%M-%S}'}
+  output_subdir: ${ts2_output_subdir:${restart},.hydra}  # restart=PATH: .hydra/restart_<time>
   sweep:
     dir: runs/${study}/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${hydra.job.num}

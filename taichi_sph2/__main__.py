@@ -7,13 +7,20 @@ full inverse (docs/metrics.md). Examples::
     python -m taichi_sph2 regularizer=adaptive regularizer.rule=paper  # seed eq. (9)
     python -m taichi_sph2 -m regularizer=none,fixed,adaptive_paper,kalman
     python -m taichi_sph2 -m regularizer=fixed regularizer.lam=1e-6,1e-4,1e-2
+    python -m taichi_sph2 output.checkpoint_every=0.1                 # checkpoints/step_<n>.npz
+    python -m taichi_sph2 restart=runs/taylor_green/DIR scene.t_end=2  # continue that run there
+
+A restart (``restart=PATH``, or ``auto``: the run directory's latest checkpoint if any)
+continues in the checkpoint's run directory; the run-dir guard lets exactly that case through
+(docs/metrics.md, "Checkpoint and restart").
 
 Exit codes of a single run (its status in result.json)::
 
     0    ok
     1    failed       (an error during the run, e.g. a full disk; the reason is in result.json)
-    2    invalid      (a bad config, or a run directory that already holds a run: one
-                      ``error: ...`` line on stderr, nothing written)
+    2    invalid      (a bad config, a run directory that already holds a run, or a
+                      restart from an incompatible checkpoint: one ``error: ...`` line on
+                      stderr, nothing written)
     3    diverged
     130  interrupted  (SIGINT / SIGTERM; everything written so far is kept)
 

@@ -3,7 +3,9 @@ summary shared with ``__main__``.
 
 * A reused directory is refused before Hydra writes anything into it: Hydra saves
   ``.hydra/*.yaml`` (and ``multirun.yaml`` for a sweep) before the task runs, so the check in
-  ``build_run`` alone would come after an old run's files were overwritten.
+  ``build_run`` alone would come after an old run's files were overwritten. One case is let
+  through: ``restart`` names a checkpoint of that very run directory (docs/metrics.md,
+  "Checkpoint and restart"; Hydra's files of a ``restart=PATH`` go to ``.hydra/restart_<time>``).
 * Jobs run by a launcher in other processes (joblib, submitit) leave no record in this one:
   the summary and exit code are rebuilt from their run directories' ``result.json``.
 
@@ -76,7 +78,7 @@ def _natural(p: Path):
 
 def _record(d: Path) -> dict:
     """A job's record rebuilt from its run directory: the same last line as in-process."""
-    from taichi_sph2.io.job import _last_line
+    from taichi_sph2.job import _last_line
 
     try:
         res = json.loads((d / "result.json").read_text())
@@ -120,12 +122,37 @@ def sweep_records(config: DictConfig) -> list[dict]:
     return [r for _, r in sorted(records, key=lambda x: x[0])]
 
 
+def _restarts_here(config: DictConfig, d: Path) -> bool:
+    """True if ``restart`` names a checkpoint of the run in ``d`` (a restart continues in its
+    own run directory); a ``restart=PATH`` without a checkpoint, or of another directory,
+    exits 2 before Hydra writes anything."""
+    from taichi_sph2.io import checkpoint
+
+    restart = config.get("restart")
+    if restart is None:
+        return False
+    try:
+        ck = checkpoint.resolve(restart, d)
+    except ValueError as exc:
+        sys.stderr.write(f"error: {' '.join(str(exc).split())}\n")
+        raise SystemExit(EXIT_CODES["invalid"]) from None
+    if ck is None:  # auto, nothing to continue: a fresh run
+        return False
+    if os.path.abspath(checkpoint.run_dir_of(ck)) != os.path.abspath(d):
+        sys.stderr.write(f"error: restart={restart} continues in {checkpoint.run_dir_of(ck)}, "
+                         f"not hydra.run.dir={d}: drop the hydra.run.dir override\n")
+        raise SystemExit(EXIT_CODES["invalid"])
+    return True
+
+
 class RunDirGuard(Callback):
     """Refuse a directory that holds a run before Hydra writes into it (exit 2), and give a
     sweep run by an out-of-process launcher its summary and exit code."""
 
     def on_run_start(self, config: DictConfig, **kwargs) -> None:
         d = Path(str(config.hydra.run.dir))
+        if _restarts_here(config, d):
+            return
         name = _holds(d, config.hydra.output_subdir)
         if name:
             _refuse(f"hydra.run.dir={d} already holds a run ({name})")

@@ -4,6 +4,7 @@ key named and nothing written, and a lambda sweep compiles once."""
 
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -60,8 +61,14 @@ def test_every_option_composes_and_validates(group):
 
 
 def _sweep_params(cfg):
+    """Swept values per key: a choice list (``a,b,c``), or for an Optuna range
+    (``tag(log, interval(lo, hi))``) its lower bound."""
     params = cfg.hydra.sweeper.params
-    return {} if params is None else {k: str(v).split(",") for k, v in params.items()}
+    out = {}
+    for k, v in (params or {}).items():
+        rng = re.search(r"interval\(\s*([^,\s]+)\s*,", str(v))
+        out[k] = [rng.group(1)] if rng else str(v).split(",")
+    return out
 
 
 @pytest.mark.parametrize("group", ["experiment", "sweep", "launcher", "debug"])

@@ -2,7 +2,12 @@ defaults:
   - base_output
   - _self_
 metrics_every: 0.01            # [s] simulated time between metrics.csv rows
-output_times: [0.1, 0.2, 0.29, 0.4, 0.5, 0.75, 1.0]   # [s] exact rows + snapshots (.npz)
-snapshots: true
+output_times: [0.1, 0.2, 0.29, 0.4, 0.5, 0.75, 1.0]   # [s] exact rows + snapshots
+snapshots: true                # [-] false: no snapshots at all
+format: [npz]                  # snapshot formats, any of npz (snapshots/t_<t>.npz), vtu
+                               # (snapshots/vtu/*.vtu + particles.pvd for ParaView), xdmf
+snapshot_every: null           # [s] simulated time between snapshots, besides output_times
+checkpoint_every: null         # [s] simulated time between checkpoints (checkpoints/step_<n>.npz;
+                               # also at SIGINT/SIGTERM and before the last step); null: none
 diverge_threshold: 1000.0      # [-] relative error above which a run is marked diverged
                                # (docs/metrics.md §6)

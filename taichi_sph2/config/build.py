@@ -12,7 +12,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-from taichi_sph2.io.job import STATUSES, Job, _last_line  # noqa: F401  (moved; importable here)
+from taichi_sph2.job import STATUSES, Job, _last_line  # noqa: F401  (moved; importable here)
 from taichi_sph2.scenes.base import positive as _positive
 
 
@@ -47,6 +47,13 @@ def build_spec(cfg: DictConfig):
     ts.validate()
     out = OmegaConf.to_container(cfg.output, resolve=True)
     _positive("output.metrics_every", out["metrics_every"])
+    formats = [out["format"]] if isinstance(out["format"], str) else list(out["format"])
+    from taichi_sph2.io.snapshots import SnapshotWriter
+
+    SnapshotWriter.check(formats)
+    for key in ("snapshot_every", "checkpoint_every"):
+        if out[key] is not None:
+            _positive(f"output.{key}", out[key])
     nb = OmegaConf.to_container(cfg.neighbors, resolve=True)
     if nb["on_overflow"] not in ("grow", "error"):
         raise ValueError(f"neighbors.on_overflow={nb['on_overflow']!r} is not one of ('grow', 'error')")
@@ -55,13 +62,15 @@ def build_spec(cfg: DictConfig):
     _positive("neighbors.lam_A", nb["lam_A"], strict=False)
     rt = RuntimeConfig(**OmegaConf.to_container(cfg.runtime, resolve=True))
     rt.validate()
+    objective(cfg).validate()
     spec = RunSpec(
         scene=sc["name"], scene_params=sc, effects=effects, scene_class=cls, kernel=ker["name"],
         h_over_dx=float(ker["h_over_dx"]), regularizer=reg_name, regularizer_options=reg,
         capacity=nb["capacity"], on_overflow=nb["on_overflow"], lam_A=float(nb["lam_A"]),
         time=ts, metrics_every=float(out["metrics_every"]),
         output_times=tuple(out["output_times"]), diverge_threshold=float(out["diverge_threshold"]),
-        snapshots=bool(out["snapshots"]),
+        snapshots=bool(out["snapshots"]), format=tuple(formats),
+        snapshot_every=out["snapshot_every"], checkpoint_every=out["checkpoint_every"],
     )
     # effect parameters are validated by constructing them (cheap, no Taichi)
     from taichi_sph2.effects import make_effect
@@ -109,7 +118,7 @@ def _check_keys(cfg: DictConfig):
 
     from taichi_sph2.config.schema import GROUPS
 
-    allowed = {"study", *GROUPS}
+    allowed = {"study", "restart", *GROUPS}
     for key in cfg:
         if key not in allowed:
             raise ValueError(f"{key} is not a config key (allowed: {', '.join(sorted(allowed))})")
@@ -140,11 +149,46 @@ def _check_scene(spec, sc, support_factor: float, reg) -> None:
                   lattice_h0=getattr(reg, "h0", "lattice") != "continuum")
 
 
+def objective(cfg: DictConfig):
+    """The number the run returns to a sweeper (:class:`~taichi_sph2.io.objective.Objective`)."""
+    from taichi_sph2.io.objective import Objective
+
+    return Objective(**OmegaConf.to_container(cfg.objective, resolve=True))
+
+
 def build_run(cfg: DictConfig, out_dir: Path, dir_key: str = "out_dir") -> Job:
-    """Validate ``cfg`` and refuse a directory that already holds a run (never overwrite)."""
+    """Validate ``cfg`` and refuse a directory that already holds a run (never overwrite),
+    unless ``restart`` names a checkpoint of that run that ``cfg`` may continue."""
     spec, rt = build_spec(cfg)
-    for name in ("result.json", "metrics.csv", "pipeline.json"):
-        if (Path(out_dir) / name).exists():
-            raise ValueError(f"{dir_key}={out_dir} already holds a run ({name}): "
-                             "choose a new directory")
-    return Job(cfg, out_dir, spec, rt)
+    ck = _restart(cfg, Path(out_dir), spec)
+    if ck is None:
+        for name in ("result.json", "metrics.csv", "pipeline.json"):
+            if (Path(out_dir) / name).exists():
+                raise ValueError(f"{dir_key}={out_dir} already holds a run ({name}): "
+                                 "choose a new directory")
+    return Job(cfg, out_dir, spec, rt, restart=ck, objective=objective(cfg))
+
+
+def _restart(cfg: DictConfig, out_dir: Path, spec):
+    """The checkpoint ``restart`` names (None: a fresh run), checked against ``cfg``: same
+    package version, same config but scene.t_end and output.* (docs/metrics.md, "Checkpoint
+    and restart"), in its own run directory."""
+    import os
+
+    from taichi_sph2 import __version__
+    from taichi_sph2.io import checkpoint
+
+    restart = cfg.get("restart")
+    ck = checkpoint.resolve(restart, out_dir)
+    if ck is None:
+        return None
+    if os.path.abspath(checkpoint.run_dir_of(ck)) != os.path.abspath(out_dir):
+        raise ValueError(f"restart={restart}: continues in the checkpoint's run directory "
+                         f"{checkpoint.run_dir_of(ck)}, not {out_dir}")
+    try:
+        meta = checkpoint.load(ck)[1]
+    except (OSError, ValueError, KeyError) as exc:
+        raise ValueError(f"restart={restart}: {ck} is not a readable checkpoint ({exc})") from exc
+    checkpoint.check(ck, meta, OmegaConf.to_container(cfg, resolve=True), __version__,
+                     float(spec.scene_params["t_end"]))
+    return Path(os.path.abspath(ck))

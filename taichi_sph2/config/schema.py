@@ -9,10 +9,11 @@ and so are keys added with ``+`` (``+scene.tend=1``): every group's keys must be
 
 from dataclasses import dataclass
 from dataclasses import field as dc_field
-from typing import Optional
+from typing import Any, Optional
 
 from hydra.core.config_store import ConfigStore
 
+from taichi_sph2.io.objective import Objective
 from taichi_sph2.runtime import RuntimeConfig
 from taichi_sph2.time.stepping import TimeStepping
 
@@ -61,6 +62,10 @@ class OutputConf:
     output_times: list[float] = dc_field(default_factory=list)
     snapshots: bool = True
     diverge_threshold: float = 1000.0
+    #: snapshot formats: a list of "npz", "vtu", "xdmf" (a plain string is one format)
+    format: Any = dc_field(default_factory=lambda: ["npz"])
+    snapshot_every: Optional[float] = None  # [s] own snapshot cadence, besides output_times
+    checkpoint_every: Optional[float] = None  # [s] checkpoint cadence (also at interrupt, end)
 
 
 @dataclass
@@ -74,11 +79,15 @@ GROUPS = {
     # time and runtime use the very dataclasses the code consumes (no mirrored copies)
     "scene": SceneConf, "regularizer": RegularizerConf, "kernel": KernelConf, "time": TimeStepping,
     "output": OutputConf, "runtime": RuntimeConfig, "neighbors": NeighborsConf,
+    "objective": Objective,
 }
 
 
 def register() -> None:
+    from taichi_sph2.io.checkpoint import register_resolvers
     from taichi_sph2.scenes.base import scene_classes
+
+    register_resolvers()  # hydra.run.dir of a restart (conf/config.yaml)
 
     cs = ConfigStore.instance()
     for group, node in GROUPS.items():

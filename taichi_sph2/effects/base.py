@@ -92,6 +92,14 @@ class Effect:
     def permute(self, perm: np.ndarray) -> None:
         """Reorder the effect's own per-particle memory, if it keeps any (default: none)."""
 
+    def checkpoint(self) -> dict:
+        """The effect's per-run state, arrays or numbers, for a restart (docs/metrics.md,
+        "Checkpoint and restart"; default: none)."""
+        return {}
+
+    def restore(self, saved: dict) -> None:
+        """Continue from :meth:`checkpoint`'s dict."""
+
 
 class Pipeline:
     """Ordered effects with a build-time read/write check and per-effect timing.

@@ -166,6 +166,13 @@ class PressureProjection(Effect):
         if self._p_prev is not None:
             self._p_prev = self._p_prev[perm]
 
+    def checkpoint(self):
+        """p^{n-1} of the warm start; the pressure matrix is rebuilt from the layout."""
+        return {} if self._p_prev is None else {"p_prev": self._p_prev}
+
+    def restore(self, saved):
+        self._p_prev = saved["p_prev"].copy() if "p_prev" in saved else None
+
     def apply(self, state, ctx):
         ops = ctx.ops
         us = state["u_star"]

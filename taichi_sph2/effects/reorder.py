@@ -42,6 +42,12 @@ class Reorder(Effect):
         self.every, self.cell = int(every), float(cell)
         self.n_sorts = 0
 
+    def checkpoint(self):
+        return {"n_sorts": self.n_sorts}
+
+    def restore(self, saved):
+        self.n_sorts = int(saved.get("n_sorts", 0))
+
     def apply(self, state, ctx):
         if ctx.step % self.every == 0 and ctx.permute is not None:
             x = state["x"]

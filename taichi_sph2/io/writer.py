@@ -1,6 +1,9 @@
 """Writes a run directory: ``metrics.csv`` (one row per sample, appended as it comes),
-``snapshots/t_<time>.npz`` at the output times, ``pipeline.json`` at start and
+snapshots (``snapshots/t_<time>.npz`` and/or ParaView/VisIt files, :mod:`.snapshots`) at the
+output times and every ``output.snapshot_every``, ``pipeline.json`` at start and
 ``result.json`` at the end. An interrupted or diverged run keeps everything written so far.
+A restart (``resume_step``) keeps metrics.csv's rows before the checkpoint's step (rewritten
+atomically) and appends after them (docs/metrics.md, "Checkpoint and restart").
 
 Safe on a full disk: ``result.json``, ``pipeline.json`` and snapshots are written atomically
 (a temporary file in the same directory, then ``os.replace``), so each is complete or absent;
@@ -52,13 +55,19 @@ def atomic_write(path: Path, data: bytes) -> None:
 
 
 class RunWriter:
-    def __init__(self, run_dir: Path):
+    def __init__(self, run_dir: Path, formats=("npz",), dim: int = 2, resume_step=None):
         self.dir = Path(run_dir)
         self.dir.mkdir(parents=True, exist_ok=True)
         self._fd = None
         self._fields = None
         self._size = 0
         self.rows = 0
+        self.formats = (formats,) if isinstance(formats, str) else tuple(formats)
+        self.dim = dim
+        self.resume = resume_step is not None
+        self._snap = None  # the vtu/xdmf writer, opened at the first snapshot
+        if self.resume:
+            self._resume(int(resume_step))
         self._reserve = self.dir / ".result.json.reserve"
         try:
             atomic_write(self._reserve, bytes(RESERVE))
@@ -94,12 +103,39 @@ class RunWriter:
         self._size += len(data)
         self.rows += 1
 
-    def snapshot(self, t: float, arrays: dict) -> None:
-        d = self.dir / "snapshots"
-        d.mkdir(exist_ok=True)
-        buf = io.BytesIO()
-        np.savez_compressed(buf, t=t, **arrays)
-        atomic_write(d / f"t_{t:.4f}.npz", buf.getvalue())
+    def _resume(self, step: int) -> None:
+        """Keep metrics.csv's header and rows with ``step`` below the checkpoint's (a cut
+        row too is dropped), atomically; later rows append to it."""
+        path = self.dir / "metrics.csv"
+        if not path.exists():
+            return
+        lines = path.read_bytes().splitlines(keepends=True)
+        if not lines or not lines[0].endswith(b"\n"):
+            return
+        fields = next(csv.reader([lines[0].decode()]))
+        col = fields.index("step")
+        keep = [lines[0]] + [ln for ln in lines[1:] if ln.endswith(b"\n") and
+                             int(next(csv.reader([ln.decode()]))[col]) < step]
+        data = b"".join(keep)
+        if len(keep) != len(lines):
+            atomic_write(path, data)
+        self._fields, self._size, self.rows = fields, len(data), len(keep) - 1
+        self._fd = os.open(path, os.O_WRONLY | os.O_APPEND)
+
+    def snapshot(self, t: float, arrays: dict, step: int | None = None) -> None:
+        """One snapshot in every ``output.format`` (``step`` names the vtu file)."""
+        if "npz" in self.formats:
+            d = self.dir / "snapshots"
+            d.mkdir(exist_ok=True)
+            buf = io.BytesIO()
+            np.savez_compressed(buf, t=t, **arrays)
+            atomic_write(d / f"t_{t:.4f}.npz", buf.getvalue())
+        if any(f != "npz" for f in self.formats):
+            if self._snap is None:
+                from taichi_sph2.io.snapshots import SnapshotWriter
+
+                self._snap = SnapshotWriter(self.dir, self.formats, self.dim, resume=self.resume)
+            self._snap.write(t, 0 if step is None else step, arrays)
 
     def log_start(self, info: dict) -> None:
         """The pipeline and the allocated fields, before the first step."""
@@ -127,6 +163,9 @@ class RunWriter:
         if self._fd is not None:
             os.close(self._fd)
             self._fd = None
+        if self._snap is not None:
+            self._snap.close()
+            self._snap = None
 
 
 def git_commit() -> str:

@@ -145,6 +145,14 @@ class Regularizer:
     def finish_fields(self, flds: dict, lay: dict, dim: int) -> None:
         """After the fields kernel (pooled choices, reported lambda)."""
 
+    def run_state(self) -> dict:
+        """The per-run state a run's checkpoint saves (docs/metrics.md, "Checkpoint and
+        restart"): none for a policy without history."""
+        return {}
+
+    def load_run_state(self, state: dict) -> None:
+        """Continue from :meth:`run_state`'s dict."""
+
 
 class LayoutPolicy(Regularizer):
     """``@ti.func solve(self, M, H0, H0inv, p) -> (R, lam, singular)``: one solve operator per
@@ -359,6 +367,20 @@ class StatefulPolicy(LayoutPolicy):
 
     def allocated_state(self, groups=None) -> list[str]:
         return [f"{self.name}.P"] + [f"{self.name}.mean[{g}]" for g in self.means]
+
+    def run_state(self) -> dict:
+        """The whole history in particle order (a run's checkpoint): P, every group's mean."""
+        out = {"initialising": self.initialising}
+        if self.P is not None:
+            out["P"] = self.P
+        out.update({f"mean__{g}": m for g, m in self.means.items()})
+        return out
+
+    def load_run_state(self, state: dict) -> None:
+        self.P = np.ascontiguousarray(state["P"]) if "P" in state else None
+        self.means = {k[len("mean__"):]: np.ascontiguousarray(v) for k, v in state.items()
+                      if k.startswith("mean__")}
+        self.initialising = bool(state.get("initialising", self.P is None))
 
     def checkpoint(self, ids, group) -> dict:
         """``{"mean", "P", "ids"}`` of ``group`` (the API's ``res.state``)."""

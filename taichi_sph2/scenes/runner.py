@@ -2,7 +2,9 @@
 effect list, allocates only what those effects write, steps in time, hands every metrics
 sample to the scene's observers (:mod:`taichi_sph2.metrics.observers`), writes rows and
 snapshots as they come, and ends with a status (ok, diverged, interrupted) instead of raising.
-Nothing here knows a scene, an effect or a regularizer by name."""
+Checkpoints (state at the start of a step) go to ``on_checkpoint`` every ``checkpoint_every``,
+at an interrupt and before the last step; ``resume`` continues from one (docs/metrics.md,
+"Checkpoint and restart"). Nothing here knows a scene, an effect or a regularizer by name."""
 
 import time
 from dataclasses import dataclass, field
@@ -34,6 +36,10 @@ class RunSpec:
     output_times: tuple = ()
     diverge_threshold: float = 1e3
     snapshots: bool = True
+    format: tuple = ("npz",)  # snapshot formats (output.format)
+    snapshot_every: float | None = None  # simulated seconds between snapshots (+ output_times)
+    checkpoint_every: float | None = None  # simulated seconds between checkpoints (None: none)
+    resume: object = None  # a checkpoint file to continue from (io.checkpoint)
 
 
 def _setup(spec: RunSpec):
@@ -53,8 +59,9 @@ def _operators(spec, sc, h, dt):
                      dt=dt)
 
 
-def build(spec: RunSpec):
-    """Scene, state, pipeline and context; nothing is allocated for effects not named."""
+def build(spec: RunSpec, dt_n=None):
+    """Scene, state, pipeline and context; nothing is allocated for effects not named.
+    ``dt_n``: ``(dt, n_steps)`` of a restart (the checkpoint's dt)."""
     sc = _setup(spec)
     state = ParticleState(len(sc.x), sc.dim, kind=sc.kind)
     state["x"] = sc.x.copy()
@@ -63,7 +70,7 @@ def build(spec: RunSpec):
     effects = [make_effect(name, **(params or {})) for name, params in spec.effects.items()]
     pipeline = Pipeline(effects, provided=("x", "V", "ids", "kind") + tuple(sc.initial))
     h = spec.h_over_dx * sc.dx
-    dt, n_steps = spec.time.resolve(sc.t_end, sc.exact, h)  # CFL mode resolves it from the scene
+    dt, n_steps = dt_n or spec.time.resolve(sc.t_end, sc.exact, h)  # CFL: from the scene
     ctx = StepContext(exact=sc.exact, wrap=sc.domain.wrap, dt=dt, n_steps=n_steps)
     if pipeline.needs_operators:
         ctx.ops = _operators(spec, sc, h, dt)
@@ -74,23 +81,44 @@ def build(spec: RunSpec):
     return sc, state, pipeline, ctx
 
 
+def _cadence(every_s, dt) -> int | None:
+    """Steps between events ``every_s`` simulated seconds apart (rounded like metrics_every)."""
+    return None if every_s is None else max(1, int(round(every_s / dt)))
+
+
 def run(spec: RunSpec, on_row=None, on_snapshot=None, should_stop=lambda: False,
-        on_start=None, on_step=None):
-    """Run to ``t_end``; ``on_row``/``on_snapshot`` receive rows and arrays as they appear,
-    ``on_step(step, t)`` is called after every completed step (progress display)."""
-    sc, state, pipeline, ctx = build(spec)
+        on_start=None, on_step=None, on_checkpoint=None):
+    """Run to ``t_end``; ``on_row``/``on_snapshot(t, arrays, step)`` receive rows and arrays
+    as they appear, ``on_step(step, t)`` is called after every completed step (progress
+    display), ``on_checkpoint(step, t, reason, arrays, dt)`` a checkpoint's arrays."""
+    from taichi_sph2.io import checkpoint
+
+    start = 0
+    if spec.resume is not None:  # the checkpoint's dt (config.build checked t_end against it)
+        saved, meta = checkpoint.load(spec.resume)
+        start, dt = int(meta["step"]), float(meta["dt"])
+        sc, state, pipeline, ctx = build(spec, (dt, int(round(spec.scene_params["t_end"] / dt))))
+        checkpoint.restore(saved, state, pipeline, ctx)
+    else:
+        sc, state, pipeline, ctx = build(spec)
     dt, n_steps = ctx.dt, ctx.n_steps
     every = max(1, int(round(spec.metrics_every / dt))) if n_steps else 1
     out_steps = {int(round(t / dt)) for t in spec.output_times if t <= sc.t_end + 1e-12} \
         if n_steps else {0}
+    snap_every = _cadence(spec.snapshot_every, dt) if spec.snapshots else None
+    ck_every = _cadence(spec.checkpoint_every, dt) if on_checkpoint else None
     info = {"n_particles": len(sc.x), "n_steps": n_steps, "dt": dt,
             "pipeline": pipeline.describe(), "allocated_fields": state.allocated(),
             "regularizer_state": ctx.ops.allocated_state() if ctx.ops else []}
+    if start:
+        info["restart_step"] = start
     if on_start:
         on_start(info)
     t_wall0 = time.perf_counter()
     status, extra = _loop(spec, sc, state, pipeline, ctx, n_steps, dt, every, out_steps,
-                          on_row, on_snapshot, should_stop, t_wall0, on_step)
+                          on_row, on_snapshot, should_stop, t_wall0, on_step,
+                          start=start, snap_every=snap_every, ck_every=ck_every,
+                          on_checkpoint=on_checkpoint)
     info.update(extra)
     info["regularizer_state"] = ctx.ops.allocated_state() if ctx.ops else []
     info["wall_per_effect_s"] = dict(pipeline.wall)
@@ -99,14 +127,28 @@ def run(spec: RunSpec, on_row=None, on_snapshot=None, should_stop=lambda: False,
 
 
 def _loop(spec, sc, state, pipeline, ctx, n_steps, dt, every, out_steps, on_row, on_snapshot,
-          should_stop, t_wall0, on_step=None):
+          should_stop, t_wall0, on_step=None, start=0, snap_every=None, ck_every=None,
+          on_checkpoint=None):
+    from taichi_sph2.io.checkpoint import collect
+
     observers = observers_for(sc.exact)
-    for step in range(n_steps + 1):
+
+    def save(step, t, reason):
+        if on_checkpoint:
+            on_checkpoint(step, t, reason, collect(state, pipeline, ctx), dt)
+
+    for step in range(start, n_steps + 1):
         t = step * dt
         ctx.t, ctx.step = t, step
-        ctx.is_sample_step = step % every == 0 or step in out_steps or step == n_steps
+        is_row = step % every == 0 or step in out_steps or step == n_steps
+        is_snap = spec.snapshots and (step in out_steps or
+                                      (snap_every is not None and step % snap_every == 0))
+        ctx.is_sample_step = is_row or is_snap
         if should_stop():
+            save(step, t, "interrupt")
             return "interrupted", {"t_stop": t, "reason": "signal"}
+        if step == n_steps or (ck_every and step > start and step % ck_every == 0):
+            save(step, t, "end" if step == n_steps else "periodic")
         x_n = state["x"].copy() if ctx.is_sample_step else None  # metrics need x^n, u^n
         u_n = state["u"].copy() if ctx.is_sample_step and "u" in state else None
         ctx.records = {}
@@ -124,17 +166,18 @@ def _loop(spec, sc, state, pipeline, ctx, n_steps, dt, every, out_steps, on_row,
             u_n = None if u_n is None else u_n[ctx.step_perm]
         if on_step:
             on_step(step, t)
-        if step == 0:
+        if step == start:
             first_step_s = time.perf_counter() - t_wall0
         if ctx.is_sample_step:
             row, arrays = _row(spec, sc, state, ctx, pipeline, t, step, x_n, u_n, step in out_steps,
                                observers)
             row["wall_total_s"] = time.perf_counter() - t_wall0
             row["wall_first_step_s"] = first_step_s  # includes kernel compilation
-            if on_row:
+            if on_row and is_row:
                 on_row(row)
-            if on_snapshot and step in out_steps and spec.snapshots:
-                on_snapshot(t, {"x": x_n, "ids": state["ids"], **arrays})
+            if on_snapshot and is_snap:
+                on_snapshot(t, {"x": x_n, "ids": state["ids"], "V": state["V"],
+                                "kind": state["kind"], **arrays}, step)
             errs = [row.get("err_grad_vx", 0.0), row.get("err_lap_vx", 0.0), row.get("err_u", 0.0)]
             if not np.all(np.isfinite(errs)):
                 return "diverged", {"t_fail": t, "reason": "non-finite error"}

@@ -36,11 +36,14 @@ template: |
     kernel       smoothing kernel and h/dx: wendland_c2 (default), wendland_c4,
                  cubic_spline, quintic_spline
     time         time step: fixed (default, dt = 1e-3 s), cfl
-    output       metrics cadence, output times, snapshots: default
+    output       metrics cadence, output times, snapshot formats (npz, vtu, xdmf) and
+                 cadence, checkpoints: default
+    objective    what a run returns to a sweeper (hydra/sweeper=optuna): default
     runtime      Taichi backend: cpu (default, f64), cuda
     neighbors    neighbour search: cell_list (default)
     experiment   named studies (sweeps): paper_tgv, paper_tgv_kinematic, oracle_kinematic,
-                 oracle_holdout, oracle_static, abc_kinematic, abc_dynamic (3D)
+                 oracle_holdout, oracle_static, abc_kinematic, abc_dynamic (3D),
+                 tune_fixed_lambda (Optuna)
     sweep        ready-made sweeps: lambda, regularizers, resolution
     debug        small fast runs: tiny
     debug_scene  each scene's debug=tiny sizes (chosen with debug=tiny): tiny_taylor_green,
@@ -50,6 +53,10 @@ template: |
 
   == Settings (key=value) ==
   Any key of the composed config below can be overridden, e.g. scene.dx=0.025.
+  output.format=[npz,vtu]       snapshots ParaView opens (snapshots/particles.pvd)
+  output.checkpoint_every=0.1   checkpoints every 0.1 s of simulated time
+  restart=RUN_DIR|auto          continue a run from its latest checkpoint, in its directory
+  objective.metric=err_lap_vx objective.t=0.5 objective.reduce=max
 
   $CONFIG
   ${hydra.help.footer}
