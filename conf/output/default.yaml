@@ -11,3 +11,6 @@ checkpoint_every: null         # [s] simulated time between checkpoints (checkpo
                                # also at SIGINT/SIGTERM and before the last step); null: none
 diverge_threshold: 1000.0      # [-] relative error above which a run is marked diverged
                                # (docs/metrics.md §6)
+energy_margin: 0.05            # [-] diverged when the kinetic energy exceeds (1 + this) x the
+                               # exact solution's (scenes with an exact energy)
+umax_factor: 3.0               # [-] diverged when max |u| exceeds this x the exact max |u| at t = 0

@@ -8,6 +8,7 @@ few lattice neighbours or too much memory (docs/operators.md §3.5), bad runtime
 ``ValueError`` naming the key and the allowed values.
 """
 
+import math
 from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
@@ -47,6 +48,10 @@ def build_spec(cfg: DictConfig):
     ts.validate()
     out = OmegaConf.to_container(cfg.output, resolve=True)
     _positive("output.metrics_every", out["metrics_every"])
+    _positive("output.diverge_threshold", out["diverge_threshold"])
+    _positive("output.energy_margin", out["energy_margin"], strict=False)
+    if not (math.isfinite(out["umax_factor"]) and out["umax_factor"] > 1.0):
+        raise ValueError(f"output.umax_factor={out['umax_factor']} must be > 1")
     formats = [out["format"]] if isinstance(out["format"], str) else list(out["format"])
     from taichi_sph2.io.snapshots import SnapshotWriter
 
@@ -69,6 +74,7 @@ def build_spec(cfg: DictConfig):
         capacity=nb["capacity"], on_overflow=nb["on_overflow"], lam_A=float(nb["lam_A"]),
         time=ts, metrics_every=float(out["metrics_every"]),
         output_times=tuple(out["output_times"]), diverge_threshold=float(out["diverge_threshold"]),
+        energy_margin=float(out["energy_margin"]), umax_factor=float(out["umax_factor"]),
         snapshots=bool(out["snapshots"]), format=tuple(formats),
         snapshot_every=out["snapshot_every"], checkpoint_every=out["checkpoint_every"],
     )

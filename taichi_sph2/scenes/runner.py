@@ -35,6 +35,8 @@ class RunSpec:
     metrics_every: float = 0.01  # simulated seconds between metrics rows
     output_times: tuple = ()
     diverge_threshold: float = 1e3
+    energy_margin: float = 0.05  # diverged: kinetic energy above (1 + margin) x the exact one
+    umax_factor: float = 3.0  # diverged: max |u| above this factor x the exact max |u| at t = 0
     snapshots: bool = True
     format: tuple = ("npz",)  # snapshot formats (output.format)
     snapshot_every: float | None = None  # simulated seconds between snapshots (+ output_times)
@@ -184,7 +186,28 @@ def _loop(spec, sc, state, pipeline, ctx, n_steps, dt, every, out_steps, on_row,
             if max(errs) > spec.diverge_threshold:
                 return "diverged", {"t_fail": t,
                                     "reason": f"error {max(errs):.3g} above {spec.diverge_threshold}"}
+            reason = _unphysical(spec, sc.exact, row)
+            if reason:
+                return "diverged", {"t_fail": t, "reason": reason}
     return "ok", {}
+
+
+def _unphysical(spec, exact, row) -> str | None:
+    """A flow that gained energy or speed it cannot have (docs/metrics.md §6): the kinetic
+    energy above ``(1 + energy_margin)`` times the exact solution's at that time, or max |u|
+    above ``umax_factor`` times the exact max |u| at t = 0. A run whose operators froze at an
+    error of 1 while |u| overflowed is caught here even though no error passes the threshold."""
+    ke, ke_ex = row.get("ke"), row.get("ke_exact")
+    if ke is not None and ke_ex is not None and np.isfinite(ke_ex) and ke_ex > 0:
+        if not np.isfinite(ke) or ke > (1.0 + spec.energy_margin) * ke_ex:
+            return (f"kinetic energy {ke:.4g} above (1 + output.energy_margin = "
+                    f"{1.0 + spec.energy_margin:g}) x the exact {ke_ex:.4g}")
+    umax = row.get("umax")
+    if umax is not None and hasattr(exact, "umax"):
+        u0 = float(exact.umax(0.0))
+        if not np.isfinite(umax) or umax > spec.umax_factor * u0:
+            return f"max |u| {umax:.4g} above output.umax_factor = {spec.umax_factor:g} x {u0:.4g}"
+    return None
 
 
 def _row(spec, sc, state, ctx, pipeline, t, step, x_n, u_n, is_output, observers=None):
