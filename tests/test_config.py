@@ -183,7 +183,10 @@ def _cli(args, cwd, env=None):
                           capture_output=True, text=True, timeout=600)
 
 
-@pytest.mark.parametrize("launcher", ["joblib", pytest.param("submitit_local", marks=pytest.mark.slow)])
+# slow: test_outputs.py::test_joblib_sweep_prints_the_summary_and_exits_1 launches joblib in
+# the default tier already
+@pytest.mark.parametrize("launcher", [pytest.param("joblib", marks=pytest.mark.slow),
+                                      pytest.param("submitit_local", marks=pytest.mark.slow)])
 def test_two_job_multirun_through_launcher(tmp_path, launcher):
     pytest.importorskip(f"hydra_plugins.hydra_{launcher.split('_')[0]}_launcher")
     out = _cli(["-m", "regularizer=none,adaptive", "scene=taylor_green_kinematic", "debug=tiny",

@@ -1,7 +1,9 @@
 """Numbers unchanged by refactoring: every scene with every regularizer (debug=tiny runs, all
 metrics columns but timing) and every output of ``evaluate_operators`` in 2D and 3D against the
 golden outputs written by ``scripts/make_golden.py`` (tests/golden/SOURCE names the commit).
-The default tier checks one case per scene and two API cases; the slow tier checks all."""
+The default tier checks one case per scene and two API cases (the 3D one with kernels the
+stability suite compiles anyway; the 3D Kalman kernels alone cost ~30 s of cold compile);
+the slow tier checks all."""
 
 import sys
 from pathlib import Path
@@ -18,7 +20,7 @@ import make_golden as G  # noqa: E402
 DEFAULT = {("run", "static_disorder", "adaptive_paper"), ("run", "taylor_green", "adaptive"),
            ("run", "taylor_green_kinematic", "kalman_ungated"),
            ("run", "taylor_green_shifted", "fixed"), ("api", 2, "evidence_pooled"),
-           ("api", 3, "adaptive")}
+           ("api", 3, "adaptive_paper")}
 CASES = [c if c in DEFAULT else pytest.param(*c, marks=pytest.mark.slow) for c in G.cases()]
 
 

@@ -10,6 +10,7 @@ import time
 
 import numpy as np
 import pandas as pd
+import pytest
 
 import taichi_sph2
 from helpers import run_job
@@ -38,6 +39,7 @@ def test_sigterm_keeps_rows_and_snapshots_and_marks_interrupted(tmp_path):
     assert (run / "snapshots" / "t_0.0100.npz").exists()
 
 
+@pytest.mark.slow  # the default tier has test_outputs.py::test_diverged_run_exits_3_...
 def test_diverging_run_records_time_and_reason(tmp_path):
     res, m = run_job(tmp_path, ["scene.dx=0.1", "scene.t_end=1.0", "output.diverge_threshold=0.05"])
     assert res["status"] == "diverged"
