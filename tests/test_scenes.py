@@ -284,15 +284,15 @@ def test_a_second_layout_in_a_step_does_not_advance_the_kalman_history():
     for _ in range(2):  # initialise, then one filtered step
         ops.update(x, V)
         ops.apply(u, group="u")
-    P, mean = ops._P.copy(), ops._means["u"].copy()
+    P, mean = ops.reg.P.copy(), ops.reg.means["u"].copy()
     moved = dom.wrap(x + 0.05 * dx * np.sin(9 * x))
     ops.update(moved, V, advance_history=False)
     out = ops.apply(u, group="u", commit=False)
-    assert np.array_equal(ops._P, P) and np.array_equal(ops._means["u"], mean)
+    assert np.array_equal(ops.reg.P, P) and np.array_equal(ops.reg.means["u"], mean)
     Ky = np.einsum("iab,ikb->ika", ops.layout["R"], out["y"])
     assert np.abs(out["x"] - Ky).max() > 1e-6 * np.abs(out["x"]).max()  # the prior entered
     ops.update(moved, V)  # the next step's layout advances it again
-    assert not np.array_equal(ops._P, P)
+    assert not np.array_equal(ops.reg.P, P)
 
 
 # --- scenes as classes, observers, phases, the 3D ABC flow (issue #15) ----------------------

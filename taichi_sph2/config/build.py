@@ -13,7 +13,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-from taichi_sph2.job import STATUSES, Job, _last_line  # noqa: F401  (moved; importable here)
+from taichi_sph2.job import Job
 from taichi_sph2.scenes.base import positive as _positive
 
 

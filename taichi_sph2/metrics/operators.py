@@ -71,7 +71,7 @@ def layout_metrics(layout: dict) -> dict:
         "cond_max": float(np.max(cond)), "dH_median": float(np.median(layout["dH"])),
         "dH_max": float(np.max(layout["dH"])),
         "n_flagged": int(np.count_nonzero(layout["flags"])),
-        # fallbacks by kind (taichi_sph2.operators.flags): A_i singular -> L = I,
+        # fallbacks by kind (taichi_sph2.flags): A_i singular -> L = I,
         # M_i singular -> lattice operator H0^-1, fewer neighbours than unknowns
         "n_A_singular": int(np.count_nonzero(layout["flags"] & 1)),
         "n_M_singular": int(np.count_nonzero(layout["flags"] & 2)),

@@ -167,15 +167,6 @@ class Operators:
         self.nl = None
         self.n_layouts = 0
 
-    # the policy's history (read by tests and diagnostics)
-    @property
-    def _P(self):
-        return self.reg.P if self.stateful else None
-
-    @property
-    def _means(self):
-        return self.reg.means if self.stateful else {}
-
     def allocated_state(self) -> list[str]:
         """Names of the regularizer state arrays this run holds (empty without kalman)."""
         return self.reg.allocated_state() if self.stateful else []

@@ -10,11 +10,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from taichi_sph2.analytic.abc_flow import AbcFlow
-from taichi_sph2.scenes.base import Scene, SceneConf, SceneSetup, periodic_box_lattice, positive
+from taichi_sph2.scenes.base import PeriodicFlowConf, Scene, SceneSetup, periodic_box_lattice
 
 
 @dataclass
-class AbcFlowConf(SceneConf):
+class AbcFlowConf(PeriodicFlowConf):
     _target_: str = "taichi_sph2.scenes.abc_flow.AbcFlowScene"
     name: str = "abc_flow"
     dx: float = 0.1  # [m] (20^3 = 8000 particles)
@@ -22,8 +22,6 @@ class AbcFlowConf(SceneConf):
     B: float = 1.0  # [m/s]
     C: float = 1.0  # [m/s]
     k: float = np.pi  # [1/m] one period on the box (2 pi / k must divide 2)
-    nu: float = 1.0e-3  # [m^2/s]
-    rho: float = 1.0  # [kg/m^3]
     t_end: float = 0.1  # [s]
 
 
@@ -33,10 +31,7 @@ class AbcFlowScene(Scene):
 
     @classmethod
     def setup(cls, cfg: dict) -> SceneSetup:
-        for key in ("dx", "rho", "k"):
-            positive(f"scene.{key}", cfg[key])
-        positive("scene.nu", cfg["nu"], strict=False)
-        positive("scene.t_end", cfg["t_end"], strict=False)
+        PeriodicFlowConf.check(cfg)
         periods = float(cfg["k"]) * 2.0 / (2 * np.pi)
         if abs(periods - round(periods)) > 1e-9:
             raise ValueError(f"scene.k={cfg['k']} must be a multiple of pi (periodic on the "

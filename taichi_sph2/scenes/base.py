@@ -52,6 +52,25 @@ class SceneConf:
     effects: dict[str, Any] = field(default_factory=dict)
 
 
+@dataclass
+class PeriodicFlowConf(SceneConf):
+    """The keys of a flow on the periodic box [-1,1]^d with an exact solution (Taylor-Green,
+    ABC): lattice spacing, viscosity, density, wavenumber (docs/metrics.md §1)."""
+
+    dx: float = 0.05  # [m]
+    nu: float = 1.0e-3  # [m^2/s]
+    rho: float = 1.0  # [kg/m^3]
+    k: float = np.pi  # [1/m]
+
+    @staticmethod
+    def check(cfg: dict, positive_keys=()) -> None:
+        """dx, rho, k and ``positive_keys`` > 0; nu, t_end >= 0 (a ``ValueError`` names the key)."""
+        for key in ("dx", "rho", "k", *positive_keys):
+            positive(f"scene.{key}", cfg[key])
+        for key in ("nu", "t_end"):
+            positive(f"scene.{key}", cfg[key], strict=False)
+
+
 class Scene:
     """Base class: ``Config`` (a :class:`SceneConf` subclass), ``dim`` and ``kinds``;
     ``setup(cfg)`` validates the plain config values and returns a :class:`SceneSetup`."""

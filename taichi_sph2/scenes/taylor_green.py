@@ -6,21 +6,15 @@ the cell-centred lattice ``x_i = -1 + (i + 1/2) dx`` on the periodic box [-1, 1]
 
 from dataclasses import dataclass
 
-import numpy as np
-
 from taichi_sph2.analytic.taylor_green import TaylorGreen
-from taichi_sph2.scenes.base import Scene, SceneConf, SceneSetup, periodic_box_lattice, positive
+from taichi_sph2.scenes.base import PeriodicFlowConf, Scene, SceneSetup, periodic_box_lattice
 
 
 @dataclass
-class TaylorGreenConf(SceneConf):
+class TaylorGreenConf(PeriodicFlowConf):
     _target_: str = "taichi_sph2.scenes.taylor_green.TaylorGreenScene"
     name: str = "taylor_green"
-    dx: float = 0.05  # [m]
     U: float = 1.0  # [m/s]
-    nu: float = 1.0e-3  # [m^2/s]
-    rho: float = 1.0  # [kg/m^3]
-    k: float = np.pi  # [1/m]
     t_end: float = 1.0  # [s]
 
 
@@ -30,10 +24,7 @@ class TaylorGreenScene(Scene):
 
     @classmethod
     def setup(cls, cfg: dict) -> SceneSetup:
-        for key in ("dx", "U", "rho", "k"):
-            positive(f"scene.{key}", cfg[key])
-        positive("scene.nu", cfg["nu"], strict=False)
-        positive("scene.t_end", cfg["t_end"], strict=False)
+        PeriodicFlowConf.check(cfg, positive_keys=("U",))
         dx = float(cfg["dx"])
         tg = TaylorGreen(U=float(cfg["U"]), nu=float(cfg["nu"]), k=float(cfg["k"]),
                          rho=float(cfg.get("rho", 1.0)))
