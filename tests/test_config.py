@@ -47,7 +47,10 @@ def _spec_value(spec, rt, group, key):
     if group == "support":
         return spec.support[0] if key == "name" else spec.support[1].get(key)
     if group == "projection":  # a projection is the scene's PPE effect
-        return "exact" if "exact_projection" in spec.effects else "approximate"
+        for name in ("exact", "orthogonal"):
+            if f"{name}_projection" in spec.effects:
+                return name
+        return "approximate"
     return getattr({"time": spec.time, "runtime": rt}.get(group, spec), key)
 
 

@@ -66,6 +66,55 @@ def test_exact_projection_leaves_a_uniform_divergence():
     assert abs(div.mean() - ctx.records["div_u_uniform"]) <= 1e-8 * div_star
 
 
+def _orthogonal(ops, V, u, shift):
+    from taichi_sph2.effects.base import StepContext
+    from taichi_sph2.effects.orthogonal_projection import OrthogonalProjection
+
+    ctx = StepContext(dt=1e-3, ops=ops)
+    return OrthogonalProjection(shift=shift)._project(ctx, V, u)[0]
+
+
+def test_orthogonal_projection_is_a_v_orthogonal_contraction():
+    """On a disordered layout, P is self-adjoint in the V inner product, never lengthens a
+    velocity in the V norm, and (shift 0, the direct solve of a non-singular S) is idempotent
+    and leaves D u = 0: the defining properties of the orthogonal projection onto ker D."""
+    from taichi_sph2.effects.exact_projection import sparse_gradient
+
+    ops, V = _jittered_ops()
+    rng = np.random.default_rng(3)
+    u, w = rng.standard_normal((2, len(V), 2))
+
+    def dot(a, b):
+        return float(np.sum(V[:, None] * a * b))
+
+    for shift in (0.0, 1e-3):
+        Pu, Pw = _orthogonal(ops, V, u, shift), _orthogonal(ops, V, w, shift)
+        assert abs(dot(Pu, w) - dot(u, Pw)) <= 1e-9 * dot(u, u) ** 0.5 * dot(w, w) ** 0.5
+        assert dot(Pu, Pu) <= dot(u, u) * (1 + 1e-12)
+    Pu = _orthogonal(ops, V, u, 0.0)
+    Gs = sparse_gradient(ops)
+    div = Gs[0] @ Pu[:, 0] + Gs[1] @ Pu[:, 1]
+    div0 = Gs[0] @ u[:, 0] + Gs[1] @ u[:, 1]
+    assert np.abs(div).max() <= 1e-8 * np.abs(div0).max()
+    assert np.abs(_orthogonal(ops, V, Pu, 0.0) - Pu).max() <= 1e-8 * np.abs(Pu).max()
+
+
+def test_orthogonal_projection_keeps_a_smooth_solenoidal_field():
+    """A smooth divergence-free field is changed by no more than D's truncation error allows
+    (a few per cent at 16 x 16 with 30 % jitter), while the gradient part of a field is
+    removed (its length falls by more than half)."""
+    ops, V = _jittered_ops()
+    x = ops.x
+    k = 2 * np.pi
+    sol = np.stack([np.sin(k * x[:, 0]) * np.cos(k * x[:, 1]),
+                    -np.cos(k * x[:, 0]) * np.sin(k * x[:, 1])], 1)
+    grad = np.stack([np.cos(k * x[:, 0]) * np.cos(k * x[:, 1]),
+                     -np.sin(k * x[:, 0]) * np.sin(k * x[:, 1])], 1)   # grad of sin cos / k
+    rel = np.linalg.norm(_orthogonal(ops, V, sol, 1e-3) - sol) / np.linalg.norm(sol)
+    assert rel < 0.05
+    assert np.linalg.norm(_orthogonal(ops, V, grad, 1e-3)) < 0.5 * np.linalg.norm(grad)
+
+
 def test_projection_spectrum_on_known_operators():
     """P = I - G K^+ D with K = D G / c has mu = c on range(D G): rho(P) = |1 - c| for c > 2,
     1 for 0 < c <= 2; K = D G gives an idempotent P with ||P||_2 >= 1."""
@@ -111,6 +160,25 @@ def test_exact_projection_run_and_diagnose_command(tmp_path):
     assert len(df) == 1 and df.rho_P.iloc[0] >= 1.0 and df.kappa_max.iloc[0] >= 1.0
     assert (tmp_path / "diag" / "diagnostics.png").stat().st_size > 1000
     assert main(["-o", str(tmp_path / "x")]) == 2
+
+
+@pytest.mark.slow
+def test_orthogonal_projection_run_replaces_both_pressure_effects(tmp_path):
+    """projection=orthogonal runs one effect where the scene lists the PPE and the pressure
+    correction, ends ok, and its kinetic energy never rises from one metrics row to the next."""
+    import json
+
+    import pandas as pd
+
+    out = tmp_path / "run"
+    res, _ = run_job(out, ["debug=tiny", "projection=orthogonal"])
+    assert res["status"] == "ok"
+    names = [e["name"] for e in json.loads((out / "pipeline.json").read_text())["pipeline"]]
+    assert "orthogonal_projection" in names
+    assert "pressure_projection" not in names and "pressure_correction" not in names
+    m = pd.read_csv(out / "metrics.csv")
+    assert (np.diff(m.ke) <= 1e-12).all()   # non-expansive projection, dissipative viscosity
+    assert (m.div_u_after < 1e-2 * m.div_u_star_max.max()).all()
 
 
 @pytest.mark.slow

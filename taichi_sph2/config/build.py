@@ -132,12 +132,14 @@ def _support(cfg: DictConfig, effects: dict) -> tuple:
     return name, sup
 
 
-PROJECTIONS = ("approximate", "exact")
+PROJECTIONS = ("approximate", "exact", "orthogonal")
 
 
 def _projection(cfg: DictConfig, effects: dict) -> None:
     """``projection=exact`` replaces the scene's ``pressure_projection`` (the SPH(2) Laplacian)
-    by ``exact_projection`` (``K = D G``, docs/isph.md §4.6)."""
+    by ``exact_projection`` (``K = D G``, docs/isph.md §4.6); ``projection=orthogonal`` replaces
+    it and ``pressure_correction`` by ``orthogonal_projection`` (the V-orthogonal projection
+    onto the kernel of the SPH(2) divergence, docs/isph.md §4.7)."""
     name = cfg.projection.name
     if name not in PROJECTIONS:
         raise ValueError(f"projection.name={name!r} is not one of {list(PROJECTIONS)}")
@@ -146,8 +148,10 @@ def _projection(cfg: DictConfig, effects: dict) -> None:
     if "pressure_projection" not in effects:
         raise ValueError(f"projection={name}: scene {cfg.scene.name!r} has no pressure projection")
     params = dict(effects["pressure_projection"] or {})
-    items = [("exact_projection", {"rho": params.get("rho", 1.0)}) if e == "pressure_projection"
-             else (e, p) for e, p in effects.items()]
+    new = {"exact": "exact_projection", "orthogonal": "orthogonal_projection"}[name]
+    items = [(new, {"rho": params.get("rho", 1.0)}) if e == "pressure_projection"
+             else (e, p) for e, p in effects.items()
+             if not (name == "orthogonal" and e == "pressure_correction")]
     effects.clear()
     effects.update(items)
 

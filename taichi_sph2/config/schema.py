@@ -89,7 +89,7 @@ class SupportConf:
 class ProjectionConf:
     """``projection=``: the pressure Poisson operator (docs/isph.md §4)."""
 
-    name: str = "approximate"  # approximate: the SPH(2) Laplacian; exact: K = D G
+    name: str = "approximate"  # approximate: the SPH(2) Laplacian; exact: K = D G; orthogonal: min-norm onto ker D
 
 
 @dataclass

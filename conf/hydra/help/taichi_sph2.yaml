@@ -41,7 +41,8 @@ template: |
                  (an ellipse from the tracked stretch), layout (an ellipse that keeps
                  M close to the lattice's H0)
     projection   the pressure Poisson operator: approximate (default, the SPH(2)
-                 Laplacian), exact (K = D G, the step's own divergence of its gradient)
+                 Laplacian), exact (K = D G, the step's own divergence of its gradient),
+                 orthogonal (the nearest field the SPH(2) divergence calls divergence-free)
     time         time step: fixed (default, dt = 1e-3 s), cfl
     output       metrics cadence, output times, snapshot formats (npz, vtu, xdmf) and
                  cadence, checkpoints: default

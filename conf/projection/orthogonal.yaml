@@ -1,0 +1,7 @@
+defaults:
+  - base_projection
+  - _self_
+# The divergence-free field nearest to u* in the volume-weighted norm: the V-orthogonal
+# projection onto the kernel of the SPH(2) divergence, non-expansive on every layout
+# (docs/isph.md §4.7). Sparse direct solve (SciPy).
+name: orthogonal

@@ -1,0 +1,91 @@
+"""``orthogonal_projection``: the step's velocity is the field nearest to ``u*`` in the
+particles' volume-weighted norm that the SPH(2) divergence calls divergence-free
+(docs/isph.md §4.7):
+
+    u^{n+1} = argmin_u  sum_i V_i |u_i - u*_i|^2   subject to   D u = 0,
+
+with ``D`` the step's SPH(2) divergence (exact for quadratic fields on any layout, with the
+run's regularizer and support frames). Its solution is
+
+    (S + eps I) lam = D u*,   S = D V^-1 D^T,      u^{n+1} = u* - V^-1 D^T lam.
+
+With ``eps = 0``, ``P = I - V^-1 D^T S^+ D`` is the V-orthogonal projection onto ``ker D``:
+idempotent and non-expansive (``||P u||_V <= ||u||_V``) on every layout, which neither the
+approximate projection (not a projection: its spectral radius passes 1 on a stretched layout)
+nor the exact one (a projection, but oblique) is. The gradient it applies is the negative
+adjoint of ``D``, ``G* = -V^-1 D^T V``: the SPH(2) gradient on a lattice, inconsistent on a
+disordered layout. (The discrete Hodge projection in its least-squares form; the adjoint pair
+on particles: Cummins & Rudman 1999, J. Comput. Phys. 152:584.)
+
+``S`` is symmetric positive semi-definite. On a near-lattice layout it has near-null modes
+(the checkerboards of the lattice, exactly null there) whose share of ``D u*`` the exact
+pseudo-inverse amplifies by ``1/sigma``; a sparse direct solve of the singular system returns
+garbage in them (measured: the kinetic energy falls 15 % in the first 60 steps of the
+Taylor-Green run). The shift ``eps = shift * mean(diag S)`` (default 1e-3, below the smallest
+physical eigenvalue, ~3 % of the largest on the 40 x 40 lattice) leaves them out; ``P`` keeps
+its eigenvalues in [0, 1] (non-expansive) and is idempotent up to the shift. Measured result
+(docs/results_dynamic_support.md §2): non-expansive but less accurate than the approximate
+projection, because the exact velocity is divergence-free only to ``D``'s truncation error
+and forcing ``D u = 0`` exactly moves it by that error over ``sigma_min(D)``.
+
+The pressure it writes is ``p = -rho/dt V^-1 lam`` (zero mean), so that
+``u^{n+1} = u* - dt/rho G* p``, and ``grad_p = G* p``. This effect replaces both
+``pressure_projection`` and ``pressure_correction``; periodic scenes only (no wall rows).
+"""
+
+import numpy as np
+
+from taichi_sph2.effects import register
+from taichi_sph2.effects.base import Effect
+from taichi_sph2.effects.exact_projection import sparse_gradient
+
+
+@register
+class OrthogonalProjection(Effect):
+    name = "orthogonal_projection"
+    reads = ("u_star", "layout")
+    writes = ("u", "p", "div_u_star", "grad_p")
+    records = ("ppe_iterations", "ppe_residual", "ppe_converged", "div_u_after")
+    needs_operators = True
+
+    def __init__(self, rho: float = 1.0, shift: float = 1e-3):
+        if not rho > 0:
+            raise ValueError(f"effects.orthogonal_projection.rho={rho} must be > 0")
+        if not 0 <= shift < 1e-2:
+            raise ValueError(f"effects.orthogonal_projection.shift={shift} must be in [0, 1e-2)")
+        self.rho, self.shift = float(rho), float(shift)
+
+    def setup(self, state, ctx):
+        if (state["kind"] != 0).any():
+            raise ValueError("projection=orthogonal: wall particles are not supported yet "
+                             "(use projection=approximate)")
+        self.shapes = {"u": (state.dim,), "grad_p": (state.dim,)}
+        super().setup(state, ctx)
+
+    def _project(self, ctx, V, us):
+        """``(P u, lam, D u)`` for the step's layout: ``P u = u - V^-1 D^T lam``."""
+        import scipy.sparse as sp
+        import scipy.sparse.linalg as spla
+
+        Ds = sparse_gradient(ctx.ops)   # D u = sum_a G_a u_a
+        div = sum(Da @ us[:, a] for a, Da in enumerate(Ds))
+        DT = [Da.T.tocsr() for Da in Ds]
+        S = sum(Da @ sp.diags(1.0 / V) @ DaT for Da, DaT in zip(Ds, DT)).tocsc()
+        eps = self.shift * float(S.diagonal().mean() or 1.0)
+        Sr = (S + eps * sp.identity(S.shape[0], format="csc")).tocsc()
+        lam = spla.spsolve(Sr, div)
+        corr = np.stack([(DaT @ lam) / V for DaT in DT], axis=1)
+        after = sum(Da @ (us[:, a] - corr[:, a]) for a, Da in enumerate(Ds))
+        res = float(np.linalg.norm(Sr @ lam - div) / max(np.linalg.norm(div), 1e-300))
+        ctx.records.update(ppe_residual=res, div_u_after=float(np.abs(after).max()))
+        return us - corr, lam, div
+
+    def apply(self, state, ctx):
+        u, lam, div = self._project(ctx, state["V"], state["u_star"])
+        state["div_u_star"][:] = div
+        corr = state["u_star"] - u
+        state["u"][:] = u
+        p = -self.rho / ctx.dt * lam / state["V"]
+        state["p"][:] = p - p.mean()
+        state["grad_p"][:] = corr * (self.rho / ctx.dt)
+        ctx.records.update(ppe_iterations=1, ppe_converged=bool(ctx.records["ppe_residual"] < 1e-8))
