@@ -6,7 +6,7 @@ solution, a tiny cavity run, and nothing allocated for walls in a scene without 
 import numpy as np
 import pytest
 
-from helpers import compose_cfg
+from helpers import compose_cfg, run_job
 from tolerances import EXACT_REL, PPE_WALL_ROWS_REL
 from taichi_sph2.analytic.ghia import CavityReference, probe, tables
 from taichi_sph2.effects import make_effect
@@ -156,17 +156,16 @@ def test_steady_stop_and_speed_check_without_an_exact_solution():
     assert _unphysical(spec, ref, {"ke": 0.3, "umax": np.nan}) is not None
 
 
-def test_tiny_cavity_run_ends_ok_and_writes_the_centre_lines():
-    from taichi_sph2.config.build import build_spec
-    from taichi_sph2.scenes.runner import run
+def test_tiny_cavity_run_ends_ok_and_writes_the_centre_lines(tmp_path):
+    """A job (what the CLI runs) writes both centre-line files into its run directory."""
+    import pandas as pd
 
-    spec, _ = build_spec(compose_cfg(["scene=cavity", "debug=tiny"]))
-    files, rows = {}, []
-    status, info = run(spec, on_row=rows.append, on_file=files.__setitem__)
-    assert status == "ok"
-    assert set(files) == {"centerline_u.csv", "centerline_v.csv"}
+    res, _ = run_job(tmp_path, ["scene=cavity", "debug=tiny"])
+    assert res["status"] == "ok"
+    info = res["info"]
+    rows = pd.read_csv(tmp_path / "metrics.csv").to_dict("records")
     for name, head in (("centerline_u.csv", "y,u"), ("centerline_v.csv", "x,v")):
-        lines = files[name].decode().splitlines()
+        lines = (tmp_path / name).read_text().splitlines()
         assert lines[0] == head and len(lines) == 102
         vals = np.array([ln.split(",") for ln in lines[1:]], dtype=float)
         assert np.all(np.isfinite(vals)) and vals[0, 0] == 0.0 and vals[-1, 0] == 1.0
