@@ -8,9 +8,6 @@ defaults:
 study: cavity_ghia
 scene:
   t_end: 60.0                    # [s] Re = 1000 needs longer than Re = 100 to settle
-  effects:
-    pressure_projection:
-      solver: amg                # 2.3x faster than Jacobi-BiCGSTAB at dx = 1/100 (docs/walls.md §5.2)
 time:
   c_cfl: 0.1                     # [-] Re = 1000 diverges at the default 0.25 (docs/walls.md §5.3)
 output:

@@ -20,7 +20,8 @@ effects:
   layout: {}
   wall_velocity: {}
   viscosity: {nu: "${ts2_div:${scene.U},${scene.re}}"}   # nu = U L / Re [m^2/s]
-  pressure_projection: {rho: "${scene.rho}", rtol: 1.0e-8, maxiter: 1000}  # rtol [-], maxiter [iterations]
+  pressure_projection: {rho: "${scene.rho}", rtol: 1.0e-8, maxiter: 1000, solver: amg}  # rtol [-], maxiter [iterations];
+                      # amg: 2.3x faster than Jacobi-BiCGSTAB here (docs/walls.md §5.2)
   pressure_correction: {rho: "${scene.rho}"}
   position_update: {}
   shifting: {U_max: "${scene.U}"}   # PS-A (docs/isph.md §7), fluid only: without it the lid
