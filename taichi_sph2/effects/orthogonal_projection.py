@@ -51,8 +51,8 @@ class OrthogonalProjection(Effect):
     def __init__(self, rho: float = 1.0, shift: float = 1e-3):
         if not rho > 0:
             raise ValueError(f"effects.orthogonal_projection.rho={rho} must be > 0")
-        if not 0 <= shift < 1e-2:
-            raise ValueError(f"effects.orthogonal_projection.shift={shift} must be in [0, 1e-2)")
+        if not 0 <= shift < 1:
+            raise ValueError(f"effects.orthogonal_projection.shift={shift} must be in [0, 1)")
         self.rho, self.shift = float(rho), float(shift)
 
     def setup(self, state, ctx):
@@ -89,3 +89,4 @@ class OrthogonalProjection(Effect):
         state["p"][:] = p - p.mean()
         state["grad_p"][:] = corr * (self.rho / ctx.dt)
         ctx.records.update(ppe_iterations=1, ppe_converged=bool(ctx.records["ppe_residual"] < 1e-8))
+
