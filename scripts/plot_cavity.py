@@ -1,10 +1,14 @@
 """Centre-line velocities of cavity runs against Ghia, Ghia & Shin (1982) (docs/walls.md §5).
 
-    python scripts/plot_cavity.py OUT.png RUN_DIR[=LABEL] [RUN_DIR[=LABEL] ...]
+    python scripts/plot_cavity.py OUT.png RUN_DIR[=LABEL] [RUN_DIR[=LABEL] ...] [RESULTS.npz=LABEL]
     python scripts/plot_cavity.py --kappa OUT.png SNAPSHOT.npz     # kappa(M) of every particle
 
 Each run directory holds ``centerline_u.csv``, ``centerline_v.csv`` and ``result.json`` (its
-``info.ghia`` gives Re and the RMS); Ghia's points are those of the run's Re. A snapshot
+``info.ghia`` gives Re and the RMS); Ghia's points are those of the run's Re. A
+``results.npz`` is PySPH's ``pysph run cavity`` output (its centre lines ``u_c(x)``,
+``v_c(x)`` on 101 points, averaged over its last outputs), drawn at the Re of the run before it;
+its RMS against Ghia is computed here the same way as the package's (linear interpolation of
+the line at Ghia's points) and printed. A snapshot
 (``snapshots/t_*.npz``) gives the kappa(M) map, wall particles marked.
 """
 
@@ -20,15 +24,27 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from taichi_sph2.analytic.ghia import tables  # noqa: E402
+from taichi_sph2.analytic.ghia import compare, tables  # noqa: E402
 
 
 def main(out, runs):
     fig, (au, av) = plt.subplots(1, 2, figsize=(10, 4.4))
-    seen = set()
+    seen, re = set(), None
     for spec in runs:
         path, _, label = spec.partition("=")
         d = Path(path)
+        if d.suffix == ".npz":   # PySPH's results.npz, at the Re of the run before it
+            if re is None:
+                sys.exit(f"{d}: a PySPH results.npz must follow a run directory (its Re)")
+            z = np.load(d)
+            ref = {k: (tables()[k][0], tables()[k][1][re]) for k in ("u", "v")}
+            g = compare(ref, lambda s: np.interp(s, z["x"], z["u_c"]),
+                        lambda s: np.interp(s, z["x"], z["v_c"]))
+            print(f"{d}: Re {re}: " + ", ".join(f"{k} {v:.4f}" for k, v in g.items()))
+            name = f"{label or d.name} (RMS {g['ghia_rms']:.4f})"
+            au.plot(z["u_c"], z["x"], "--", label=name)
+            av.plot(z["x"], z["v_c"], "--", label=name)
+            continue
         g = json.loads((d / "result.json").read_text())["info"]["ghia"]
         re = int(round(g["re"]))
         cu = np.loadtxt(d / "centerline_u.csv", delimiter=",", skiprows=1)
