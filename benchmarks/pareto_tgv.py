@@ -1,0 +1,159 @@
+"""Accuracy per wall-second of the dynamic Taylor-Green run, this package against PySPH, side
+by side in one run (issue #17; BENCHMARKS.md §12).
+
+    python3 -m venv /tmp/peer-venv && /tmp/peer-venv/bin/pip install pysph==1.0b2 matplotlib scipy
+    python benchmarks/pareto_tgv.py --pysph /tmp/peer-venv/bin/pysph [--out runs/bench_pareto]
+    python benchmarks/pareto_tgv.py --from-csv runs/bench_pareto/<time>/pareto.csv   # redraw
+
+The matched case of benchmarks/pysph_side_by_side.py (PySPH's unit box with ``--re 2000`` is
+ours at half the time: PySPH t = 0.25 / 0.5 is our t = 0.5 / 1 s). Points: PySPH's ``edac``,
+``isph`` and ``tvf`` at ``--nx 40`` (N = 1600) and ``--nx 80`` (6400), serial, each with its own
+time step; ours at N = 1600 with the support frames and the orthogonal projection (the only
+variant of the package that reaches 1 s) at three time steps, and the paper's scheme (which
+breaks down at 0.26 s: no point). Error: the PySPH-compatible ``l1`` of the speed
+(docs/metrics.md §8) at our t = 0.5 s and 1 s; cost: loop wall seconds (PySPH's "Run took",
+ours without the compiling first step) per simulated second of our time. Writes
+``OUT/pareto.csv`` and ``OUT/pareto.png`` (the front from :func:`analysis.tables.pareto_front`)
+and prints a markdown table with the load average.
+"""
+
+import argparse
+import json
+import os
+import platform
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from analysis.tables import pareto_front  # noqa: E402
+
+TIMES = (0.5, 1.0)  # [s] our time; PySPH's is half
+OURS = {"frames + orthogonal, dt = 1e-3": [],
+        "frames + orthogonal, cfl 0.1": ["time=cfl", "time.c_cfl=0.1"],
+        "frames + orthogonal, cfl 0.25": ["time=cfl"]}
+
+
+def pysph(exe, scheme, nx, out: Path) -> dict:
+    d = out / f"pysph_{scheme}_{nx}"
+    env = {**os.environ, "HOME": str(out), "MPLCONFIGDIR": str(out / "mpl"),
+           "OMP_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
+    load = os.getloadavg()[0]
+    p = subprocess.run([exe, "run", "taylor_green", "--scheme", scheme, "--nx", str(nx),
+                        "--re", "2000", "--tf", str(TIMES[-1] / 2), "-d", str(d), "--pfreq", "20"],
+                       env=env, capture_output=True, text=True, timeout=3600)
+    took = re.search(r"Run took:\s*([0-9.]+)", p.stdout + p.stderr)
+    row = {"code": "PySPH 1.0b2", "variant": f"{scheme}, nx = {nx}", "N": nx * nx, "load": load,
+           "cost_s_per_s": float(took.group(1)) / TIMES[-1] if took else np.nan}
+    res = d / "results.npz"
+    if res.exists():
+        z = np.load(res)
+        t = 2 * np.asarray(z["t"])
+        for T in TIMES:  # linear between its outputs (every 20 steps); none past its end
+            ok = t[-1] >= T * (1 - 1e-6)
+            row[f"l1_{T:g}"] = float(np.interp(T, t, z["l1"])) if ok else np.nan
+    row["status"] = "ok" if p.returncode == 0 and res.exists() else f"rc {p.returncode}"
+    if p.returncode != 0:
+        row["error"] = " ".join((p.stderr or p.stdout).split()[-40:])
+        if "too many cells" in row["error"]:   # its particles flew apart
+            row["status"] = "blown up"
+    return _blown_up(row)
+
+
+def _blown_up(row: dict) -> dict:
+    """An l1 above 1 (the speed error larger than the speed) is a blown-up run: no point."""
+    for T in TIMES:
+        if row.get(f"l1_{T:g}", 0) > 1:
+            row[f"l1_{T:g}"] = np.nan
+            row["status"] = f"blown up by {T:g} s"
+    return row
+
+
+def ours(name, extra, out: Path, k: int) -> dict:
+    d = out / f"ours_{k}"
+    load = os.getloadavg()[0]
+    subprocess.run([sys.executable, "-m", "taichi_sph2", "support=deformation",
+                    "projection=orthogonal", f"scene.t_end={TIMES[-1]}", *extra,
+                    "runtime.cpu_max_num_threads=1", f"hydra.run.dir={d}"],
+                   capture_output=True, check=False)
+    res = json.loads((d / "result.json").read_text())
+    m = pd.read_csv(d / "metrics.csv")
+    loop = res["info"]["wall_loop_s"] - float(m["wall_first_step_s"].iloc[-1])
+    row = {"code": "taichi_sph2", "variant": name, "N": 1600, "load": load,
+           "cost_s_per_s": loop / float(m["t"].iloc[-1]), "status": res["status"]}
+    for T in TIMES:  # linear between metrics rows (a CFL step need not land on T)
+        ok = float(m["t"].iloc[-1]) >= T * (1 - 1e-6)
+        row[f"l1_{T:g}"] = float(np.interp(T, m["t"], m["l1"])) if ok else np.nan
+    return _blown_up(row)
+
+
+def figure(df: pd.DataFrame, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(TIMES), figsize=(10, 4.2))
+    for ax, T in zip(axes, TIMES):
+        e = df[f"l1_{T:g}"]
+        front = pareto_front(df["cost_s_per_s"], e)
+        for code, mk in (("taichi_sph2", "o"), ("PySPH 1.0b2", "s")):
+            sel = df["code"] == code
+            ax.scatter(df.loc[sel, "cost_s_per_s"], e[sel], marker=mk, label=code)
+            for _, r in df[sel & np.isfinite(e)].iterrows():
+                ax.annotate(r["variant"], (r["cost_s_per_s"], r[f"l1_{T:g}"]), fontsize=6)
+        f = df[front].sort_values("cost_s_per_s")
+        ax.plot(f["cost_s_per_s"], f[f"l1_{T:g}"], "k--", lw=0.8, label="Pareto front")
+        ax.set(xscale="log", yscale="log", xlabel="loop wall s per simulated s",
+               ylabel="l1 (speed)", title=f"t = {T:g} s (ours)")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp.png")
+    fig.savefig(tmp, dpi=110)
+    os.replace(tmp, path)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--pysph", help="the pysph executable of a PySPH 1.0b2 venv")
+    ap.add_argument("--out", default="runs/bench_pareto")
+    ap.add_argument("--nx", type=int, nargs="+", default=[40, 80])
+    ap.add_argument("--from-csv", help="redraw the table and figure of a finished pareto.csv")
+    a = ap.parse_args(argv)
+    if not (a.pysph or a.from_csv):
+        ap.error("--pysph PATH is needed (or --from-csv to redraw a finished run)")
+    if a.from_csv:
+        out = Path(a.from_csv).parent
+        df = pd.DataFrame([_blown_up(r) for r in pd.read_csv(a.from_csv).to_dict("records")])
+    else:
+        out = Path(a.out) / time.strftime("%Y-%m-%d_%H-%M-%S")
+        out.mkdir(parents=True)
+        rows = [ours(n, e, out, k) for k, (n, e) in enumerate(OURS.items())]
+        rows += [pysph(a.pysph, s, nx, out) for nx in a.nx for s in ("edac", "isph", "tvf")]
+        df = pd.DataFrame(rows)
+    tmp = out / ".pareto.csv.tmp"
+    df.to_csv(tmp, index=False)
+    os.replace(tmp, out / "pareto.csv")
+    figure(df, out / "pareto.png")
+    print(f"# {time.strftime('%Y-%m-%d %H:%M')} on {platform.node()} ({platform.machine()}, "
+          f"{os.cpu_count()} cores), serial; {out}\n")
+    print("| code | variant | N | status | l1 at 0.5 s | l1 at 1 s | loop s per simulated s | "
+          "on the front (0.5 / 1 s) | load avg |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    fr = {T: pareto_front(df["cost_s_per_s"], df[f"l1_{T:g}"]) for T in TIMES}
+    for i, r in df.iterrows():
+        print(f"| {r['code']} | {r['variant']} | {r['N']} | {r['status']} | {r['l1_0.5']:.3g} | "
+              f"{r['l1_1']:.3g} | {r['cost_s_per_s']:.3g} | "
+              f"{'yes' if fr[0.5][i] else 'no'} / {'yes' if fr[1.0][i] else 'no'} | "
+              f"{r['load']:.2f} |")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
