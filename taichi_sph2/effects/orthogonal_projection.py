@@ -23,10 +23,12 @@ pseudo-inverse amplifies by ``1/sigma``; a sparse direct solve of the singular s
 garbage in them (measured: the kinetic energy falls 15 % in the first 60 steps of the
 Taylor-Green run). The shift ``eps = shift * mean(diag S)`` (default 1e-3, below the smallest
 physical eigenvalue, ~3 % of the largest on the 40 x 40 lattice) leaves them out; ``P`` keeps
-its eigenvalues in [0, 1] (non-expansive) and is idempotent up to the shift. Measured result
-(docs/results_dynamic_support.md §2): non-expansive but less accurate than the approximate
-projection, because the exact velocity is divergence-free only to ``D``'s truncation error
-and forcing ``D u = 0`` exactly moves it by that error over ``sigma_min(D)``.
+its eigenvalues in [0, 1] (non-expansive) and is idempotent up to the shift. Measured
+(docs/results_dynamic_support.md §2-3): with the paper's support less accurate than the
+approximate projection (the exact velocity is divergence-free only to ``D``'s truncation
+error, and forcing ``D u = 0`` exactly moves it by that error over ``sigma_min(D)``); with
+``support=deformation`` the run stays ok to t = 2 s and is twice as accurate at 0.5 s, but its
+error still passes 5 % at 0.73 s.
 
 The pressure it writes is ``p = -rho/dt V^-1 lam`` (zero mean), so that
 ``u^{n+1} = u* - dt/rho G* p``, and ``grad_p = G* p``. This effect replaces both
