@@ -5,6 +5,8 @@ import numpy as np
 import pytest
 
 from helpers import run_job
+from tolerances import (ORTHOGONAL_GRADIENT_KEPT_MAX, ORTHOGONAL_IDEMPOTENT_REL,
+                        ORTHOGONAL_ROUNDOFF_REL, ORTHOGONAL_SOLENOIDAL_MOVE_MAX)
 
 from taichi_sph2.diagnostics.projection import projection_spectrum
 
@@ -89,20 +91,19 @@ def test_orthogonal_projection_is_a_v_orthogonal_contraction():
 
     for shift in (0.0, 1e-3):
         Pu, Pw = _orthogonal(ops, V, u, shift), _orthogonal(ops, V, w, shift)
-        assert abs(dot(Pu, w) - dot(u, Pw)) <= 1e-9 * dot(u, u) ** 0.5 * dot(w, w) ** 0.5
-        assert dot(Pu, Pu) <= dot(u, u) * (1 + 1e-12)
+        assert abs(dot(Pu, w) - dot(u, Pw)) <= ORTHOGONAL_ROUNDOFF_REL * (dot(u, u) * dot(w, w)) ** 0.5
+        assert dot(Pu, Pu) <= dot(u, u) * (1 + ORTHOGONAL_ROUNDOFF_REL)
     Pu = _orthogonal(ops, V, u, 0.0)
     Gs = sparse_gradient(ops)
     div = Gs[0] @ Pu[:, 0] + Gs[1] @ Pu[:, 1]
     div0 = Gs[0] @ u[:, 0] + Gs[1] @ u[:, 1]
-    assert np.abs(div).max() <= 1e-8 * np.abs(div0).max()
-    assert np.abs(_orthogonal(ops, V, Pu, 0.0) - Pu).max() <= 1e-8 * np.abs(Pu).max()
+    assert np.abs(div).max() <= ORTHOGONAL_IDEMPOTENT_REL * np.abs(div0).max()
+    assert np.abs(_orthogonal(ops, V, Pu, 0.0) - Pu).max() <= ORTHOGONAL_IDEMPOTENT_REL * np.abs(Pu).max()
 
 
 def test_orthogonal_projection_keeps_a_smooth_solenoidal_field():
     """A smooth divergence-free field is changed by no more than D's truncation error allows
-    (a few per cent at 16 x 16 with 30 % jitter), while the gradient part of a field is
-    removed (its length falls by more than half)."""
+    (tests/tolerances.py), while most of a gradient field is removed."""
     ops, V = _jittered_ops()
     x = ops.x
     k = 2 * np.pi
@@ -111,8 +112,9 @@ def test_orthogonal_projection_keeps_a_smooth_solenoidal_field():
     grad = np.stack([np.cos(k * x[:, 0]) * np.cos(k * x[:, 1]),
                      -np.sin(k * x[:, 0]) * np.sin(k * x[:, 1])], 1)   # grad of sin cos / k
     rel = np.linalg.norm(_orthogonal(ops, V, sol, 1e-3) - sol) / np.linalg.norm(sol)
-    assert rel < 0.05
-    assert np.linalg.norm(_orthogonal(ops, V, grad, 1e-3)) < 0.5 * np.linalg.norm(grad)
+    assert rel < ORTHOGONAL_SOLENOIDAL_MOVE_MAX
+    kept = np.linalg.norm(_orthogonal(ops, V, grad, 1e-3)) / np.linalg.norm(grad)
+    assert kept < ORTHOGONAL_GRADIENT_KEPT_MAX
 
 
 def test_projection_spectrum_on_known_operators():

@@ -73,3 +73,22 @@ PPE_WALL_ROWS_REL = 1e-8
 #: kappa(A) * 1e-12 (kappa <= 1e3 here; measured 8e-13 of max |p|); 1e-9 leaves margin, while
 #: a wrong border (mu, w), sign or matrix entry is off by 1e-3 or more.
 PPE_SAME_SOLUTION_REL = 1e-9
+
+#: The orthogonal projection (docs/isph.md §4.7) on a 16 x 16 layout with 30 % jitter, by a
+#: sparse direct solve: self-adjointness holds to round-off (measured 1e-16 relative); 1e-9
+#: leaves margin, while the oblique projection with the consistent gradient in place of the
+#: adjoint of D (projection=exact's P) is off by 0.23 on the same layout.
+ORTHOGONAL_ROUNDOFF_REL = 1e-9
+
+#: The same layout, shift 0: D (P u) and P (P u) - P u are at the direct solve's round-off
+#: times kappa(S) (measured 2e-15 and 8e-15 of the unprojected values); 1e-8 leaves margin
+#: for other BLAS and SuperLU builds.
+ORTHOGONAL_IDEMPOTENT_REL = 1e-8
+
+#: A smooth divergence-free field (wavelength 8 dx) moves under P by D's truncation error
+#: over sigma_min(D): measured 0.013 relative; bar 0.05. A gradient field of the same
+#: wavelength keeps 0.39 of its length (the adjoint gradient is inconsistent on the jittered
+#: layout; a consistent pair would leave ~0); bar 0.5 -- a P that kept the field whole (1.0)
+#: or doubled its error fails.
+ORTHOGONAL_SOLENOIDAL_MOVE_MAX = 0.05
+ORTHOGONAL_GRADIENT_KEPT_MAX = 0.5

@@ -7,7 +7,10 @@ particles' volume-weighted norm that the SPH(2) divergence calls divergence-free
 with ``D`` the step's SPH(2) divergence (exact for quadratic fields on any layout, with the
 run's regularizer and support frames). Its solution is
 
-    (S + eps I) lam = D u*,   S = D V^-1 D^T,      u^{n+1} = u* - V^-1 D^T lam.
+    (S + eps I) psi = D u*,   S = D V^-1 D^T,      u^{n+1} = u* - V^-1 D^T psi,
+
+``psi`` the Lagrange multiplier of the constraint (not the paper's regularization
+parameter ``lam_i``).
 
 With ``eps = 0``, ``P = I - V^-1 D^T S^+ D`` is the V-orthogonal projection onto ``ker D``:
 idempotent and non-expansive (``||P u||_V <= ||u||_V``) on every layout, which neither the
@@ -20,9 +23,11 @@ on particles: Cummins & Rudman 1999, J. Comput. Phys. 152:584.)
 ``S`` is symmetric positive semi-definite. On a near-lattice layout it has near-null modes
 (the checkerboards of the lattice, exactly null there) whose share of ``D u*`` the exact
 pseudo-inverse amplifies by ``1/sigma``; a sparse direct solve of the singular system returns
-garbage in them (measured: the kinetic energy falls 15 % in the first 60 steps of the
-Taylor-Green run). The shift ``eps = shift * mean(diag S)`` (default 1e-3, below the smallest
-physical eigenvalue, ~3 % of the largest on the 40 x 40 lattice) leaves them out; ``P`` keeps
+garbage in them (measured on the Taylor-Green run: the kinetic energy falls 16 % within 10
+steps with a shift of 1e-12, 15 % within 90 steps with 1e-6). The shift
+``eps = shift * mean(diag S)`` (default 1e-3) leaves them out: on the 40 x 40 lattice
+``eps = 61``, the size of the smallest non-zero (checkerboard) eigenvalue, 1.6 % of the
+Rayleigh quotient 3910 of the smoothest physical mode ``sin(pi x)``; ``P`` keeps
 its eigenvalues in [0, 1] (non-expansive) and is idempotent up to the shift. Measured
 (docs/results_dynamic_support.md §2-3): with the paper's support less accurate than the
 approximate projection (the exact velocity is divergence-free only to ``D``'s truncation
@@ -30,7 +35,7 @@ error, and forcing ``D u = 0`` exactly moves it by that error over ``sigma_min(D
 ``support=deformation`` the run stays ok to t = 2 s and is twice as accurate at 0.5 s, but its
 error still passes 5 % at 0.73 s.
 
-The pressure it writes is ``p = -rho/dt V^-1 lam`` (zero mean), so that
+The pressure it writes is ``p = -rho/dt V^-1 psi`` (zero mean), so that
 ``u^{n+1} = u* - dt/rho G* p``, and ``grad_p = G* p``. This effect replaces both
 ``pressure_projection`` and ``pressure_correction``; periodic scenes only (no wall rows).
 """
@@ -65,30 +70,29 @@ class OrthogonalProjection(Effect):
         super().setup(state, ctx)
 
     def _project(self, ctx, V, us):
-        """``(P u, lam, D u)`` for the step's layout: ``P u = u - V^-1 D^T lam``."""
+        """``(P u*, V^-1 D^T psi, psi, D u*)`` for the step's layout."""
         import scipy.sparse as sp
         import scipy.sparse.linalg as spla
 
         Ds = sparse_gradient(ctx.ops)   # D u = sum_a G_a u_a
         div = sum(Da @ us[:, a] for a, Da in enumerate(Ds))
         DT = [Da.T.tocsr() for Da in Ds]
-        S = sum(Da @ sp.diags(1.0 / V) @ DaT for Da, DaT in zip(Ds, DT)).tocsc()
+        S = sum(Da @ sp.diags(1.0 / V) @ DaT for Da, DaT in zip(Ds, DT))
         eps = self.shift * float(S.diagonal().mean() or 1.0)
-        Sr = (S + eps * sp.identity(S.shape[0], format="csc")).tocsc()
-        lam = spla.spsolve(Sr, div)
-        corr = np.stack([(DaT @ lam) / V for DaT in DT], axis=1)
-        after = sum(Da @ (us[:, a] - corr[:, a]) for a, Da in enumerate(Ds))
-        res = float(np.linalg.norm(Sr @ lam - div) / max(np.linalg.norm(div), 1e-300))
+        Sr = (S + eps * sp.identity(S.shape[0])).tocsc()
+        psi = spla.spsolve(Sr, div)
+        corr = np.stack([(DaT @ psi) / V for DaT in DT], axis=1)
+        u = us - corr
+        after = sum(Da @ u[:, a] for a, Da in enumerate(Ds))
+        res = float(np.linalg.norm(Sr @ psi - div) / max(np.linalg.norm(div), 1e-300))
         ctx.records.update(ppe_residual=res, div_u_after=float(np.abs(after).max()))
-        return us - corr, lam, div
+        return u, corr, psi, div
 
     def apply(self, state, ctx):
-        u, lam, div = self._project(ctx, state["V"], state["u_star"])
+        u, corr, psi, div = self._project(ctx, state["V"], state["u_star"])
         state["div_u_star"][:] = div
-        corr = state["u_star"] - u
         state["u"][:] = u
-        p = -self.rho / ctx.dt * lam / state["V"]
+        p = -self.rho / ctx.dt * psi / state["V"]
         state["p"][:] = p - p.mean()
         state["grad_p"][:] = corr * (self.rho / ctx.dt)
         ctx.records.update(ppe_iterations=1, ppe_converged=bool(ctx.records["ppe_residual"] < 1e-8))
-
