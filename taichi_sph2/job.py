@@ -88,16 +88,11 @@ class Job:
                 "t": t, "dt": dt, "reason": reason, "config": config, "version": __version__,
                 "git_commit": commit, "rng": None, "restarts": len(restarts)})
 
-        def on_file(name, data):  # the scene's end-of-run files (the cavity's centre lines)
-            from taichi_sph2.io.writer import atomic_write
-
-            atomic_write(self.out_dir / name, data)
-
         try:
             runtime.init(self.runtime_cfg)
             status, info = run(self.spec, on_row=on_row, on_snapshot=writer.snapshot,
                                should_stop=lambda: stop["stop"], on_start=on_start,
-                               on_step=on_step, on_file=on_file,
+                               on_step=on_step, on_file=writer.file,
                                on_checkpoint=on_checkpoint if self.spec.checkpoint_every
                                is not None else None)
         except Exception as exc:  # recorded, not propagated: a sweep goes on

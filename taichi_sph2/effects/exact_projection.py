@@ -71,25 +71,15 @@ def gradient_kernels(engine) -> GradientKernels:
 
 
 def sparse_gradient(ops):
-    """``[G_x, G_y(, G_z)]`` as SciPy CSR matrices (N x N) of the current layout."""
-    import scipy.sparse as sp
+    """``[G_x, G_y(, G_z)]`` as SciPy CSR matrices (N x N) of the current layout:
+    ``(G_a phi)_i = sum_j c_ij,a (phi_j - phi_i)``, assembled like the PPE matrix."""
+    from taichi_sph2.linalg.amg import pressure_csr
 
     N, d = ops.x.shape
-    cap = ops.nl.capacity
-    c = np.zeros((N, cap, d))
+    c = np.zeros((N, ops.nl.capacity, d))   # zero past each particle's neighbour count
     gradient_kernels(ops.engine).coefficients(ops.geo, layout_pack(ops.layout), c)
-    cnt = np.minimum(ops.nl.count, cap)
-    rows = np.repeat(np.arange(N), cnt)
-    valid = np.arange(cap)[None, :] < cnt[:, None]
-    cols = ops.nl.nbr[valid]
-    mats = []
-    for a in range(d):
-        vals = c[:, :, a][valid]
-        diag = -c[:, :, a].sum(axis=1)
-        mats.append(sp.csr_matrix((np.concatenate([vals, diag]),
-                                   (np.concatenate([rows, np.arange(N)]),
-                                    np.concatenate([cols, np.arange(N)]))), shape=(N, N)))
-    return mats
+    return [pressure_csr(c[:, :, a], -c[:, :, a].sum(axis=1), ops.nl.nbr, ops.nl.count)
+            for a in range(d)]
 
 
 @register

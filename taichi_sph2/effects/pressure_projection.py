@@ -125,9 +125,12 @@ class PressureMatrix:
             self._key, self._a, self._diag = key, a, diag
         return self._a, self._diag
 
-    def apply(self, p, pin=-1):
+    def apply(self, p, pin=-1, a=None):
+        """``sum_j a_ij (p_j - p_i)`` with this layout's coefficients, or with ``a`` (the same
+        neighbour lists, other rows: the walls')."""
         out = np.zeros_like(p)
-        self.kernels.apply_laplacian(self.ops.geo, self._a, np.ascontiguousarray(p), int(pin), out)
+        self.kernels.apply_laplacian(self.ops.geo, self._a if a is None else a,
+                                     np.ascontiguousarray(p), int(pin), out)
         return out
 
 
@@ -209,7 +212,7 @@ class PressureProjection(Effect):
         if fluid is not None:  # wall rows: p_w = Shepard average of the fluid p, rhs 0
             a, diag = self._wall_rows(ops, state["kind"], a, diag, fluid)
             rhs[~fluid] = 0.0
-            lap = lambda p, pin=-1: self._apply(a, p, pin)  # noqa: E731
+            lap = lambda p, pin=-1: self._matrix.apply(p, pin, a)  # noqa: E731
         ctx.records["ppe_negative_coefficients"] = int(np.count_nonzero(a < 0.0))
         d = diag.copy()
         d[np.abs(d) < 1e-300] = 1.0
@@ -271,12 +274,6 @@ class PressureProjection(Effect):
             diag[sh.walls] = -scale
             self._walls = (key, a, diag)
         return self._walls[1], self._walls[2]
-
-    def _apply(self, a, p, pin=-1):
-        out = np.zeros_like(p)
-        self._matrix.kernels.apply_laplacian(self._matrix.ops.geo, a, np.ascontiguousarray(p),
-                                             int(pin), out)
-        return out
 
     def _initial_guess(self, p_n):
         """Krylov initial guess: ``2 p^n - p^{n-1}`` (``extrapolate``, default: pressure is

@@ -146,6 +146,11 @@ class RunWriter:
         log.info("allocated: %s%s", ", ".join(info["allocated_fields"]),
                  "; " + ", ".join(state) if state else "")
 
+    def file(self, name: str, data: bytes) -> None:
+        """A scene's end-of-run file (the cavity's centre lines) in the run directory,
+        atomically."""
+        atomic_write(self.dir / name, data)
+
     def result(self, payload: dict) -> None:
         """Write result.json; on a write error free the reserve and try once more."""
         data = json.dumps(payload, indent=2, default=str).encode()

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from taichi_sph2.linalg.bicgstab import SolveInfo, bicgstab
+from taichi_sph2.linalg.bicgstab import SolveInfo, _dot, _norm, bicgstab
 
 AMG_KINDS = ("rs", "sa", "air", "rootnode")
 KRYLOV = ("gmres", "bicgstab")
@@ -44,9 +44,11 @@ class BorderedInfo(SolveInfo):
 
 
 def pressure_csr(a, diag, nbr, count) -> sp.csr_matrix:
-    """K with ``(K p)_i = sum_j a_ij (p_j - p_i)`` from ``PressureMatrix.coefficients``:
-    ``K_ij = a_ij`` (neighbour ``j = nbr[i, k]``, ``k < count_i``; repeated ``j`` are summed),
-    ``K_ii = diag_i``. Vectorised: no loop over particles."""
+    """K with ``(K p)_i = sum_j a_ij (p_j - p_i)`` from per-pair coefficients (those of
+    ``PressureMatrix.coefficients``, or one component of the SPH(2) gradient's, which
+    ``exact_projection.sparse_gradient`` assembles the same way): ``K_ij = a_ij`` (neighbour
+    ``j = nbr[i, k]``, ``k < count_i``; repeated ``j`` are summed), ``K_ii = diag_i``.
+    Vectorised: no loop over particles."""
     N, cap = a.shape
     m = np.empty((N, cap + 1), dtype=bool)  # column 0: the diagonal
     m[:, 0] = True
@@ -75,14 +77,6 @@ def amg_hierarchy(K, kind: str = "rs"):
     if kind == "air":
         return pyamg.air_solver(A)
     return pyamg.rootnode_solver(A, symmetry="nonsymmetric")
-
-
-def _dot(a, b) -> float:
-    return float(np.einsum("i,i->", a, b))
-
-
-def _norm(a) -> float:
-    return float(np.sqrt(np.einsum("i,i->", a, a)))
 
 
 def gmres(matvec, b, precond, x0, rtol=1e-8, atol=0.0, maxiter=50, restart=30) -> tuple:
