@@ -18,7 +18,6 @@ and prints a markdown table with the load average.
 """
 
 import argparse
-import json
 import os
 import platform
 import re
@@ -31,7 +30,9 @@ import numpy as np
 import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 from analysis.tables import pareto_front  # noqa: E402
+from tgv_time_step import run_ours  # noqa: E402
 
 TIMES = (0.5, 1.0)  # [s] our time; PySPH's is half
 OURS = {"frames + orthogonal, dt = 1e-3": [],
@@ -75,17 +76,11 @@ def _blown_up(row: dict) -> dict:
 
 
 def ours(name, extra, out: Path, k: int) -> dict:
-    d = out / f"ours_{k}"
     load = os.getloadavg()[0]
-    subprocess.run([sys.executable, "-m", "taichi_sph2", "support=deformation",
-                    "projection=orthogonal", f"scene.t_end={TIMES[-1]}", *extra,
-                    "runtime.cpu_max_num_threads=1", f"hydra.run.dir={d}"],
-                   capture_output=True, check=False)
-    res = json.loads((d / "result.json").read_text())
-    m = pd.read_csv(d / "metrics.csv")
-    loop = res["info"]["wall_loop_s"] - float(m["wall_first_step_s"].iloc[-1])
+    res, m, cost = run_ours(out / f"ours_{k}", ["support=deformation", "projection=orthogonal",
+                                                f"scene.t_end={TIMES[-1]}", *extra], threads=1)
     row = {"code": "taichi_sph2", "variant": name, "N": 1600, "load": load,
-           "cost_s_per_s": loop / float(m["t"].iloc[-1]), "status": res["status"]}
+           "cost_s_per_s": cost, "status": res["status"]}
     for T in TIMES:  # linear between metrics rows (a CFL step need not land on T)
         ok = float(m["t"].iloc[-1]) >= T * (1 - 1e-6)
         row[f"l1_{T:g}"] = float(np.interp(T, m["t"], m["l1"])) if ok else np.nan

@@ -36,20 +36,26 @@ GROUPS = {
 }
 
 
-def one(out: Path, overrides: list[str], threads: int) -> dict:
-    load = os.getloadavg()[0]
+def run_ours(out: Path, overrides: list[str], threads: int):
+    """One CLI run of the package: ``(result.json, metrics, loop wall s per simulated s)``,
+    the loop without its first (compiling) step. Shared with benchmarks/pareto_tgv.py."""
     cmd = [sys.executable, "-m", "taichi_sph2", *overrides,
-           f"runtime.cpu_max_num_threads={threads}",
-           f"hydra.run.dir={out}"]
+           f"runtime.cpu_max_num_threads={threads}", f"hydra.run.dir={out}"]
     subprocess.run(cmd, check=False, capture_output=True)
     res = json.loads((out / "result.json").read_text())
     m = pd.read_csv(out / "metrics.csv")
+    loop = res["info"].get("wall_loop_s", float("nan")) - float(m["wall_first_step_s"].iloc[-1])
+    t_end = float(m["t"].iloc[-1])
+    return res, m, (loop / t_end if t_end > 0 else float("nan"))
+
+
+def one(out: Path, overrides: list[str], threads: int) -> dict:
+    load = os.getloadavg()[0]
+    res, m, cost = run_ours(out, overrides, threads)
     last = m.iloc[-1]
-    loop = res["info"].get("wall_loop_s", float("nan")) - float(last.get("wall_first_step_s", 0.0))
-    t_end = float(last["t"])
-    return {"dt": res["info"].get("dt"), "status": res["status"], "t": t_end,
+    return {"dt": res["info"].get("dt"), "status": res["status"], "t": float(last["t"]),
             "err_u": float(last["err_u"]), "err_grad_vx": float(last["err_grad_vx"]),
-            "wall_per_sim_s": loop / t_end if t_end > 0 else float("nan"), "load": load,
+            "wall_per_sim_s": cost, "load": load,
             "command": "python -m taichi_sph2 " + " ".join(overrides)}
 
 
