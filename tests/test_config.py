@@ -222,6 +222,7 @@ def test_two_job_multirun_through_launcher(tmp_path, launcher):
     ("scene.nxx=3", "nxx"),
     ("kernel=gauss", "kernel"),
     ("runtime.arch=tpu", "runtime.arch"),
+    ("projection.solver=direct", "projection.solver"),  # the approximate PPE takes no solver
 ])
 def test_bad_override_names_the_key_and_writes_nothing(tmp_path, override, key):
     args = [override, f"hydra.run.dir={tmp_path}/run"]

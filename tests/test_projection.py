@@ -5,8 +5,9 @@ import numpy as np
 import pytest
 
 from helpers import run_job
-from tolerances import (ORTHOGONAL_GRADIENT_KEPT_MAX, ORTHOGONAL_IDEMPOTENT_REL,
-                        ORTHOGONAL_ROUNDOFF_REL, ORTHOGONAL_SOLENOIDAL_MOVE_MAX)
+from tolerances import (ORTHOGONAL_CG_DIRECT_REL, ORTHOGONAL_GRADIENT_KEPT_MAX,
+                        ORTHOGONAL_IDEMPOTENT_REL, ORTHOGONAL_ROUNDOFF_REL,
+                        ORTHOGONAL_SOLENOIDAL_MOVE_MAX)
 
 from taichi_sph2.diagnostics.projection import projection_spectrum
 
@@ -68,12 +69,12 @@ def test_exact_projection_leaves_a_uniform_divergence():
     assert abs(div.mean() - ctx.records["div_u_uniform"]) <= 1e-8 * div_star
 
 
-def _orthogonal(ops, V, u, shift):
+def _orthogonal(ops, V, u, shift, solver="direct"):
     from taichi_sph2.effects.base import StepContext
     from taichi_sph2.effects.orthogonal_projection import OrthogonalProjection
 
     ctx = StepContext(dt=1e-3, ops=ops)
-    return OrthogonalProjection(shift=shift)._project(ctx, V, u)[0]
+    return OrthogonalProjection(shift=shift, solver=solver)._project(ctx, V, u)[0]
 
 
 def test_orthogonal_projection_is_a_v_orthogonal_contraction():
@@ -99,6 +100,27 @@ def test_orthogonal_projection_is_a_v_orthogonal_contraction():
     div0 = Gs[0] @ u[:, 0] + Gs[1] @ u[:, 1]
     assert np.abs(div).max() <= ORTHOGONAL_IDEMPOTENT_REL * np.abs(div0).max()
     assert np.abs(_orthogonal(ops, V, Pu, 0.0) - Pu).max() <= ORTHOGONAL_IDEMPOTENT_REL * np.abs(Pu).max()
+
+
+def test_orthogonal_projection_cg_matches_the_direct_solve_and_reuses_its_multiplier():
+    """The default solve (Jacobi-CG to rtol 1e-10) gives the direct solve's projection to the
+    tolerance of tests/tolerances.py; started from the multiplier of the same system it does
+    no iteration, and a restart of the effect from its checkpoint starts from the same guess."""
+    from taichi_sph2.effects.base import StepContext
+    from taichi_sph2.effects.orthogonal_projection import OrthogonalProjection
+
+    ops, V = _jittered_ops()
+    u = np.random.default_rng(5).standard_normal((len(V), 2))
+    direct = _orthogonal(ops, V, u, 1e-3, "direct")
+    eff = OrthogonalProjection(shift=1e-3, solver="cg")
+    ctx = StepContext(dt=1e-3, ops=ops)
+    cg = eff._project(ctx, V, u)[0]
+    assert ctx.records["ppe_converged"] and ctx.records["ppe_iterations"] > 1
+    assert np.abs(cg - direct).max() <= ORTHOGONAL_CG_DIRECT_REL * np.abs(direct).max()
+    again = OrthogonalProjection(shift=1e-3, solver="cg")
+    again.restore(eff.checkpoint())
+    again._project(ctx, V, u)
+    assert ctx.records["ppe_iterations"] == 0 and ctx.records["ppe_converged"]
 
 
 def test_orthogonal_projection_keeps_a_smooth_solenoidal_field():

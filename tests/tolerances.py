@@ -85,6 +85,12 @@ ORTHOGONAL_ROUNDOFF_REL = 1e-9
 #: for other BLAS and SuperLU builds.
 ORTHOGONAL_IDEMPOTENT_REL = 1e-8
 
+#: The same layout, shift 1e-3: Jacobi-CG to ||r|| <= 1e-10 ||D u*|| against the direct solve.
+#: The error of psi is at most kappa(S + eps I) ~ 1e4 times the residual, 1e-6 relative in the
+#: worst case (measured 4e-11 of max |P u|); a wrong preconditioner, shift or warm start that
+#: changed the system would be off by 1e-3 or more.
+ORTHOGONAL_CG_DIRECT_REL = 1e-6
+
 #: A smooth divergence-free field (wavelength 8 dx) moves under P by D's truncation error
 #: over sigma_min(D): measured 0.013 relative; bar 0.05. A gradient field of the same
 #: wavelength keeps 0.39 of its length (the adjoint gradient is inconsistent on the jittered

@@ -3,5 +3,6 @@ defaults:
   - _self_
 # The divergence-free field nearest to u* in the volume-weighted norm: the V-orthogonal
 # projection onto the kernel of the SPH(2) divergence, non-expansive on every layout
-# (docs/isph.md §4.7). Sparse direct solve (SciPy).
+# (docs/isph.md §4.7).
 name: orthogonal
+solver: cg   # cg: Jacobi-preconditioned conjugate gradients (SciPy); direct: sparse LU

@@ -140,16 +140,22 @@ def _projection(cfg: DictConfig, effects: dict) -> None:
     by ``exact_projection`` (``K = D G``, docs/isph.md §4.6); ``projection=orthogonal`` replaces
     it and ``pressure_correction`` by ``orthogonal_projection`` (the V-orthogonal projection
     onto the kernel of the SPH(2) divergence, docs/isph.md §4.7)."""
-    name = cfg.projection.name
+    from taichi_sph2.effects.orthogonal_projection import SOLVERS
+
+    name, solver = cfg.projection.name, cfg.projection.get("solver")
     if name not in PROJECTIONS:
         raise ValueError(f"projection.name={name!r} is not one of {list(PROJECTIONS)}")
+    if solver is not None and (name != "orthogonal" or solver not in SOLVERS):
+        raise ValueError(f"projection.solver={solver!r}: only projection=orthogonal takes a "
+                         f"solver, one of {list(SOLVERS)}")
     if name == "approximate":
         return
     if "pressure_projection" not in effects:
         raise ValueError(f"projection={name}: scene {cfg.scene.name!r} has no pressure projection")
     params = dict(effects["pressure_projection"] or {})
     new = {"exact": "exact_projection", "orthogonal": "orthogonal_projection"}[name]
-    items = [(new, {"rho": params.get("rho", 1.0)}) if e == "pressure_projection"
+    kw = {"rho": params.get("rho", 1.0)} | ({"solver": solver} if solver else {})
+    items = [(new, kw) if e == "pressure_projection"
              else (e, p) for e, p in effects.items()
              if not (name == "orthogonal" and e == "pressure_correction")]
     effects.clear()

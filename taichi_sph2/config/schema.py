@@ -89,7 +89,9 @@ class SupportConf:
 class ProjectionConf:
     """``projection=``: the pressure Poisson operator (docs/isph.md §4)."""
 
-    name: str = "approximate"  # approximate: the SPH(2) Laplacian; exact: K = D G; orthogonal: min-norm onto ker D
+    # approximate: the SPH(2) Laplacian; exact: K = D G; orthogonal: min-norm onto ker D
+    name: str = "approximate"
+    solver: Optional[str] = None  # orthogonal only: cg (its default, Jacobi-CG) or direct (sparse LU)
 
 
 @dataclass

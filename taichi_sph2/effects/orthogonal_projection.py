@@ -35,6 +35,18 @@ error, and forcing ``D u = 0`` exactly moves it by that error over ``sigma_min(D
 ``support=deformation`` the run stays ok to t = 2 s and is twice as accurate at 0.5 s, but its
 error still passes 5 % at 0.73 s.
 
+The solve (``solver``): ``cg`` (default), conjugate gradients (SciPy) with the Jacobi
+preconditioner, started from the previous step's ``psi``, to ``||r|| <= rtol ||D u*||``
+(``rtol`` 1e-10: the difference to the direct solve is ~1e-10 of ``psi``); ``direct``, the
+sparse LU of SciPy (SuperLU). ``S + eps I`` is symmetric positive definite with condition
+number ~ max eig / eps ~ 1e4, so CG needs ~``sqrt(1e4)`` iterations, each one sparse matvec.
+Measured on the matrices of the Taylor-Green run with ``support=deformation`` (69-184
+non-zeros per row; BENCHMARKS.md §13): N = 1600, 19-37 ms against 141-210 ms for SuperLU;
+N = 6400, 0.14 s against 2.7 s. Algebraic multigrid (pyamg, smoothed aggregation or
+Ruge-Stuben) as the preconditioner was slower than Jacobi (60-120 CG iterations at 3-8x
+Jacobi's cost per iteration): the shifted near-null modes are checkerboards, not the smooth
+modes AMG coarsens.
+
 The pressure it writes is ``p = -rho/dt V^-1 psi`` (zero mean), so that
 ``u^{n+1} = u* - dt/rho G* p``, and ``grad_p = G* p``. This effect replaces both
 ``pressure_projection`` and ``pressure_correction``; periodic scenes only (no wall rows).
@@ -46,6 +58,9 @@ from taichi_sph2.effects import register
 from taichi_sph2.effects.base import Effect
 from taichi_sph2.effects.exact_projection import sparse_gradient
 
+#: the solves of ``(S + eps I) psi = D u*`` (module docstring)
+SOLVERS = ("cg", "direct")
+
 
 @register
 class OrthogonalProjection(Effect):
@@ -55,12 +70,50 @@ class OrthogonalProjection(Effect):
     records = ("ppe_iterations", "ppe_residual", "ppe_converged", "div_u_after")
     needs_operators = True
 
-    def __init__(self, rho: float = 1.0, shift: float = 1e-3):
+    def __init__(self, rho: float = 1.0, shift: float = 1e-3, solver: str = "cg",
+                 rtol: float = 1e-10, maxiter: int = 5000):
         if not rho > 0:
             raise ValueError(f"effects.orthogonal_projection.rho={rho} must be > 0")
         if not 0 <= shift < 1:
             raise ValueError(f"effects.orthogonal_projection.shift={shift} must be in [0, 1)")
-        self.rho, self.shift = float(rho), float(shift)
+        if solver not in SOLVERS:
+            raise ValueError(f"effects.orthogonal_projection.solver={solver!r} is not one of "
+                             f"{list(SOLVERS)}")
+        if not 0 < rtol < 1 or maxiter < 1:
+            raise ValueError(f"effects.orthogonal_projection: need 0 < rtol < 1 (got {rtol}) and "
+                             f"maxiter >= 1 (got {maxiter})")
+        self.rho, self.shift, self.solver = float(rho), float(shift), solver
+        self.rtol, self.maxiter = float(rtol), int(maxiter)
+        self._psi = None  # the previous step's multiplier: CG's initial guess
+
+    def permute(self, perm):
+        if self._psi is not None:
+            self._psi = self._psi[perm]
+
+    def checkpoint(self):
+        """The previous multiplier (CG's initial guess), so a restart repeats the solve."""
+        return {} if self._psi is None else {"psi": self._psi}
+
+    def restore(self, saved):
+        self._psi = saved["psi"].copy() if "psi" in saved else None
+
+    def _solve(self, Sr, div):
+        """``(psi, iterations, converged)`` of ``Sr psi = div``."""
+        import scipy.sparse.linalg as spla
+
+        if self.solver == "direct":
+            return spla.spsolve(Sr.tocsc(), div), 1, True
+        d = Sr.diagonal()
+        M = spla.LinearOperator(Sr.shape, matvec=lambda r: r / d, dtype=float)
+        x0 = self._psi if self._psi is not None and len(self._psi) == len(div) else None
+        n = [0]
+
+        def count(_):
+            n[0] += 1
+
+        psi, info = spla.cg(Sr, div, x0=x0, rtol=self.rtol, atol=0.0, maxiter=self.maxiter,
+                            M=M, callback=count)
+        return psi, n[0], info == 0 and bool(np.isfinite(psi).all())
 
     def setup(self, state, ctx):
         if (state["kind"] != 0).any():
@@ -72,20 +125,21 @@ class OrthogonalProjection(Effect):
     def _project(self, ctx, V, us):
         """``(P u*, V^-1 D^T psi, psi, D u*)`` for the step's layout."""
         import scipy.sparse as sp
-        import scipy.sparse.linalg as spla
 
         Ds = sparse_gradient(ctx.ops)   # D u = sum_a G_a u_a
         div = sum(Da @ us[:, a] for a, Da in enumerate(Ds))
         DT = [Da.T.tocsr() for Da in Ds]
         S = sum(Da @ sp.diags(1.0 / V) @ DaT for Da, DaT in zip(Ds, DT))
         eps = self.shift * float(S.diagonal().mean() or 1.0)
-        Sr = (S + eps * sp.identity(S.shape[0])).tocsc()
-        psi = spla.spsolve(Sr, div)
+        Sr = (S + eps * sp.identity(S.shape[0])).tocsr()
+        psi, its, converged = self._solve(Sr, div)
+        self._psi = psi
         corr = np.stack([(DaT @ psi) / V for DaT in DT], axis=1)
         u = us - corr
         after = sum(Da @ u[:, a] for a, Da in enumerate(Ds))
         res = float(np.linalg.norm(Sr @ psi - div) / max(np.linalg.norm(div), 1e-300))
-        ctx.records.update(ppe_residual=res, div_u_after=float(np.abs(after).max()))
+        ctx.records.update(ppe_residual=res, div_u_after=float(np.abs(after).max()),
+                           ppe_iterations=its, ppe_converged=converged)
         return u, corr, psi, div
 
     def apply(self, state, ctx):
@@ -95,4 +149,4 @@ class OrthogonalProjection(Effect):
         p = -self.rho / ctx.dt * psi / state["V"]
         state["p"][:] = p - p.mean()
         state["grad_p"][:] = corr * (self.rho / ctx.dt)
-        ctx.records.update(ppe_iterations=1, ppe_converged=bool(ctx.records["ppe_residual"] < 1e-8))
+
