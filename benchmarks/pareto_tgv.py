@@ -35,9 +35,14 @@ from analysis.tables import pareto_front  # noqa: E402
 from tgv_time_step import run_ours  # noqa: E402
 
 TIMES = (0.5, 1.0)  # [s] our time; PySPH's is half
-OURS = {"frames + orthogonal, dt = 1e-3": [],
-        "frames + orthogonal, cfl 0.1": ["time=cfl", "time.c_cfl=0.1"],
-        "frames + orthogonal, cfl 0.25": ["time=cfl"]}
+#: ours: (N, overrides); the CG solve of the orthogonal projection (its default)
+OURS = {"frames + orthogonal, dt = 1e-3": (1600, []),
+        "frames + orthogonal, cfl 0.1": (1600, ["time=cfl", "time.c_cfl=0.1"]),
+        "frames + orthogonal, cfl 0.25": (1600, ["time=cfl"]),
+        "frames + orthogonal, cfl 0.5": (1600, ["time=cfl", "time.c_cfl=0.5"]),
+        "frames + orthogonal, cfl 0.25, dx = 0.1": (400, ["time=cfl", "scene.dx=0.1"]),
+        "frames + orthogonal, cfl 0.5, dx = 0.1": (400, ["time=cfl", "time.c_cfl=0.5",
+                                                       "scene.dx=0.1"])}
 
 
 def pysph(exe, scheme, nx, out: Path) -> dict:
@@ -75,11 +80,12 @@ def _blown_up(row: dict) -> dict:
     return row
 
 
-def ours(name, extra, out: Path, k: int) -> dict:
+def ours(name, spec, out: Path, k: int) -> dict:
+    n, extra = spec
     load = os.getloadavg()[0]
     res, m, cost = run_ours(out / f"ours_{k}", ["support=deformation", "projection=orthogonal",
                                                 f"scene.t_end={TIMES[-1]}", *extra], threads=1)
-    row = {"code": "taichi_sph2", "variant": name, "N": 1600, "load": load,
+    row = {"code": "taichi_sph2", "variant": name, "N": n, "load": load,
            "cost_s_per_s": cost, "status": res["status"]}
     for T in TIMES:  # linear between metrics rows (a CFL step need not land on T)
         ok = float(m["t"].iloc[-1]) >= T * (1 - 1e-6)
@@ -147,7 +153,40 @@ def main(argv=None) -> int:
               f"{r['l1_1']:.3g} | {r['cost_s_per_s']:.3g} | "
               f"{'yes' if fr[0.5][i] else 'no'} / {'yes' if fr[1.0][i] else 'no'} | "
               f"{r['load']:.2f} |")
+    print("\n| t | PySPH point | dominated by | if not: by how much |\n|---|---|---|---|")
+    for T in TIMES:
+        for line in domination(df, T):
+            print(line)
     return 0
+
+
+def domination(df: pd.DataFrame, T: float) -> list[str]:
+    """For each PySPH point with an error at ``T``: the cheapest of our points that has both
+    a lower error and a lower cost, or, if none has, our most accurate point that is cheaper
+    (its error over the peer's) and our cheapest point that is more accurate (its cost over
+    the peer's)."""
+    e, c = f"l1_{T:g}", "cost_s_per_s"
+    us = df[(df["code"] == "taichi_sph2") & np.isfinite(df[e]) & np.isfinite(df[c])]
+    lines = []
+    for _, r in df[(df["code"] != "taichi_sph2") & np.isfinite(df[e])].iterrows():
+        head = f"| {T:g} s | {r['variant']} ({r[c]:.3g} s/s, {r[e]:.3g}) |"
+        dom = us[(us[e] < r[e]) & (us[c] < r[c])]
+        if len(dom):
+            b = dom.sort_values(c).iloc[0]
+            lines.append(f"{head} {b['variant']}, N = {b['N']} ({b[c]:.3g} s/s, {b[e]:.3g}) | – |")
+            continue
+        cheaper, better = us[us[c] < r[c]], us[us[e] < r[e]]
+        how = []
+        if len(cheaper):
+            b = cheaper.sort_values(e).iloc[0]
+            how.append(f"our most accurate cheaper point ({b['variant']}) has {b[e] / r[e]:.2g}x "
+                       "its error")
+        if len(better):
+            b = better.sort_values(c).iloc[0]
+            how.append(f"our cheapest more accurate point ({b['variant']}) costs "
+                       f"{b[c] / r[c]:.2g}x")
+        lines.append(f"{head} none | {'; '.join(how) or 'no point of ours is cheaper or more accurate'} |")
+    return lines
 
 
 if __name__ == "__main__":

@@ -12,6 +12,7 @@ from taichi_sph2.operators.reference import (
     continuum_moment_matrix,
     lattice_moment_matrix,
     reference_operators,
+    sparse_reference_operators,
 )
 from taichi_sph2.particles.domain import Domain
 from taichi_sph2.particles.lattice import perturbed_lattice
@@ -93,6 +94,38 @@ def test_engine_matches_numpy_reference(dim, box, rng):
     ]:
         err = np.abs(ours[keep] - theirs[keep]).max()
         assert err < REFERENCE_REL * np.abs(theirs[keep]).max() * max(1.0, res.cond[keep].max())
+
+
+@pytest.mark.parametrize("dim,box", [(2, None), (2, [1.0, 1.0]), (3, [1.0, 1.0, 1.0])])
+def test_sparse_reference_matches_the_dense_one(dim, box, rng):
+    """The pair-list reference (k-d tree, sparse row sums) computes the dense reference's
+    operator, interior and edge particles alike, periodic seam included."""
+    x, dx = _layout(dim, 0.3, seed=int(rng.integers(1 << 30)))
+    dom = Domain.from_box(dim, box)
+    x = dom.wrap(x)
+    phi = np.stack([np.sin(3 * x[:, 0]) * np.cos(2 * x[:, 1]), x[:, 0] ** 3], axis=1)
+    V = np.full(len(x), dx**dim) * (1 + 0.1 * rng.uniform(-1, 1, len(x)))
+    dense = reference_operators(x, phi, V, 1.3 * dx, dom)
+    sparse = sparse_reference_operators(x, phi, V, 1.3 * dx, dom)
+    cond = np.linalg.cond(dense["M"]).max()
+    for k in ("A", "M", "g1", "g2", "x", "lap", "lap_ni", "lap_sum"):
+        assert np.abs(sparse[k] - dense[k]).max() < REFERENCE_REL * np.abs(dense[k]).max() * cond, k
+
+
+def test_engine_matches_the_sparse_reference_at_ten_thousand_particles():
+    """At a size the dense reference cannot hold (N = 10 000, 30 % jitter, periodic), the
+    engine's gradient and Laplacian equal the sparse reference's."""
+    n = 100
+    dom = Domain.from_box(2, [1.0, 1.0])
+    x = dom.wrap(perturbed_lattice([n, n], 1.0 / n, 0.3, seed=4))
+    phi = np.sin(2 * np.pi * x[:, 0]) * np.cos(2 * np.pi * x[:, 1])
+    V = np.full(len(x), 1.0 / n**2)
+    res = taichi_sph2.evaluate_operators(x, phi, V, 1.2 / n, box=[1.0, 1.0])
+    ref = sparse_reference_operators(x, phi, V, 1.2 / n, dom)
+    scale = max(1.0, res.cond.max())
+    for ours, theirs in ((res.gradient2, ref["g2"][:, :, 0]), (res.laplacian, ref["lap"][:, 0])):
+        assert np.abs(ours - theirs).max() < REFERENCE_REL * np.abs(theirs).max() * scale
+    assert (res.n_neighbors == ref["n_neighbors"]).all()
 
 
 def _lattice_sum_H0(dim, h_over_dx):

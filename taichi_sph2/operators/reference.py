@@ -1,9 +1,11 @@
-"""Vectorised NumPy reference of docs/operators.md §§4-6 (the CPU oracle, §8.4).
+"""Vectorised NumPy references of docs/operators.md §§4-6 (the CPU oracle, §8.4).
 
-Dense all-pairs, O(N^2) memory: meant for N up to a few thousand. It shares nothing with the
-Taichi engine except the kernel's NumPy shape functions (themselves checked by quadrature) and
-the monomial ordering. Also computes the lattice moment matrix ``H0`` and the
-continuum one (docs/operators.md §5.4).
+``reference_operators``: dense all-pairs, O(N^2) memory, meant for N up to a few thousand.
+``sparse_reference_operators``: the same operator on a pair list (SciPy's k-d tree and sparse
+row sums), O(pairs) memory, the NumPy/SciPy baseline of benchmarks/operators.py. They share
+nothing with the Taichi engine except the kernel's NumPy shape functions (themselves checked
+by quadrature) and the monomial ordering. Also computes the lattice moment matrix ``H0`` and
+the continuum one (docs/operators.md §5.4).
 """
 
 from functools import lru_cache
@@ -78,6 +80,72 @@ def reference_operators(positions, values, volumes, h, domain: Domain, kernel: s
     return dict(
         A=A, L=L, G=G, T=T, M=M, g1=g1, y=y, x=xs, g2=g2,
         lap=np.einsum("m,imk->ik", c, xs), lap_ni=lap_ni, lap_sum=lap_sum,
+    )
+
+
+def sparse_reference_operators(positions, values, volumes, h, domain: Domain,
+                               kernel: str = "wendland_c2") -> dict:
+    """``reference_operators`` (fixed isotropic support, no regularization) on a pair list.
+
+    The pairs ``|r_ij| < 2h`` come from ``scipy.spatial.cKDTree`` (periodic through its
+    ``boxsize``: all axes periodic or none), each in both directions and sorted by ``i``; every
+    sum over neighbours ``sum_j f_ij`` is the sparse product ``R f`` with ``R[i, p] = 1`` for
+    the pairs ``p`` of particle ``i``. Returns the keys of ``reference_operators`` and
+    ``n_neighbors``."""
+    import scipy.sparse as sp
+    from scipy.spatial import cKDTree
+
+    x = np.asarray(positions, dtype=np.float64)
+    phi = np.asarray(values, dtype=np.float64)
+    phi = phi[:, None] if phi.ndim == 1 else phi
+    V = np.asarray(volumes, dtype=np.float64)
+    N, dim = x.shape
+    ker = make_kernel(kernel, dim)
+    rc = ker.support_radius(h)
+    if all(domain.periodic):
+        lo = np.asarray(domain.lower)
+        tree = cKDTree(domain.wrap(x) - lo, boxsize=np.asarray(domain.length))
+    elif not any(domain.periodic):
+        tree = cKDTree(x)
+    else:
+        raise NotImplementedError("sparse_reference_operators: all axes periodic or none")
+    ij = tree.query_pairs(rc, output_type="ndarray")
+    i = np.concatenate([ij[:, 0], ij[:, 1]])
+    j = np.concatenate([ij[:, 1], ij[:, 0]])
+    d = domain.min_image_np(x[j] - x[i])  # r_ij = r_j - r_i
+    r = np.sqrt(np.einsum("pa,pa->p", d, d))
+    keep = (r < rc) & (r > COINCIDENT_FRACTION * rc)
+    order = np.argsort(i[keep], kind="stable")
+    i, j, d, r = i[keep][order], j[keep][order], d[keep][order], r[keep][order]
+    P = len(i)
+    R = sp.csr_matrix((np.ones(P), (i, np.arange(P))), shape=(N, P))
+
+    def rsum(f):  # sum over each particle's pairs, any trailing shape
+        return (R @ f.reshape(P, -1)).reshape((N,) + f.shape[1:])
+
+    Vj = V[j]
+    gw = -ker.dwdr_np(r, h)[:, None] * d / r[:, None]  # grad w_ij
+    A = rsum(Vj[:, None, None] * gw[:, :, None] * d[:, None, :])
+    L = np.linalg.inv(A)
+    gwt = np.einsum("pab,pb->pa", L[i], gw)
+    s = monomials(d)
+    G = rsum(Vj[:, None, None] * s[:, :, None] * gwt[:, None, :])
+    omega = Vj * np.einsum("pa,pa->p", d, gwt) / r**4
+    S = rsum(omega[:, None, None] * s[:, :, None] * s[:, None, :])
+    T = rsum(omega[:, None, None] * s[:, :, None] * d[:, None, :])
+    M = S - np.einsum("ima,ila->iml", T, G)
+    dphi = phi[j] - phi[i]
+    g1 = rsum(Vj[:, None, None] * gwt[:, :, None] * dphi[:, None, :])
+    e = dphi - np.einsum("pa,pak->pk", d, g1[i])
+    y = 2.0 * rsum(omega[:, None, None] * s[:, :, None] * e[:, None, :])
+    xs = np.linalg.solve(M, y)
+    g2 = g1 - 0.5 * np.einsum("ima,imk->iak", G, xs)
+    c = trace_selector(dim)
+    lap_sum = 2.0 * rsum((Vj * np.einsum("pa,pa->p", d, gw) / r**2)[:, None] * dphi)
+    return dict(
+        A=A, L=L, G=G, T=T, M=M, g1=g1, y=y, x=xs, g2=g2,
+        lap=np.einsum("m,imk->ik", c, xs), lap_ni=np.einsum("m,imk->ik", c, y), lap_sum=lap_sum,
+        n_neighbors=np.bincount(i, minlength=N),
     )
 
 
