@@ -36,7 +36,7 @@ class PressureKernels:
     @ti.func
     def _classical(self, geo: ti.template(), acc: ti.template(), lay: ti.template(),
                    out: ti.template(), i, k, j, r):
-        a = 2.0 * self.eng.vol(geo, i, j) * r.dot(self.eng._grad_w(r, geo.h)) / r.norm_sqr()
+        a = 2.0 * self.eng.vol(geo, i, j) * lay.wf[i, k]  # r . grad w_ij / |r_ij|^2
         out[i, k] = a
         acc.diag -= a
 

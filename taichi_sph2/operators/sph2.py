@@ -12,7 +12,8 @@ order (no atomics), so results are deterministic. Kernels of one effect (the pre
 matrix, shifting) live next to that effect and use the same bundles and loop.
 
 Array shapes (N particles, cap = neighbour capacity, K fields, d dims, n = d(d+1)/2):
-``L (N,d,d)``, ``gwt (N,cap,d)`` = corrected kernel gradients per pair, ``G, T (N,n,d)``,
+``L (N,d,d)``, ``gwt (N,cap,d)`` = corrected kernel gradients per pair, ``wf (N,cap)`` = the
+kernel's gradient factor per pair (``grad w_ij = wf_ij r_ij``), ``G, T (N,n,d)``,
 ``M, R (N,n,n)``, values ``(N,K)``, ``g1, g2 (N,K,d)``, ``x (N,K,n)``, ``lap* (N,K)``.
 """
 
@@ -33,8 +34,9 @@ def _nd(ndim, dtype=ti.f64):
 GEOMETRY = ti.types.argpack(x=_nd(2), V=_nd(1), nbr=_nd(2, ti.i32), count=_nd(1, ti.i32),
                             box=_nd(1), h=ti.f64, B=_nd(3), detB=_nd(1))
 #: what one particle configuration gives (geometry kernel, then the regularizer's solve)
-LAYOUT_KEYS = ("L", "gwt", "G", "T", "M", "condA", "flags", "R", "lam", "dH", "cond", "sigma_min")
-LAYOUT = ti.types.argpack(L=_nd(3), gwt=_nd(3), G=_nd(3), T=_nd(3), M=_nd(3), condA=_nd(1),
+LAYOUT_KEYS = ("L", "gwt", "wf", "G", "T", "M", "condA", "flags", "R", "lam", "dH", "cond",
+               "sigma_min")
+LAYOUT = ti.types.argpack(L=_nd(3), gwt=_nd(3), wf=_nd(2), G=_nd(3), T=_nd(3), M=_nd(3), condA=_nd(1),
                           flags=_nd(1, ti.i32), R=_nd(3), lam=_nd(1), dH=_nd(1), cond=_nd(1),
                           sigma_min=_nd(1))
 #: K fields on one layout: values and offsets in, operators out (``stats``: pooled policies)
@@ -124,8 +126,15 @@ class SPH2Engine:
     @ti.func
     def _grad_w(self, r, h):
         """``grad w_ij = -(dw/dr) r_ij / |r_ij|`` (points from i to j)."""
+        return self._grad_w_factor(r, h) * r
+
+    @ti.func
+    def _grad_w_factor(self, r, h):
+        """``wf_ij = -(dw/dr)(|r_ij|) / |r_ij|``, so that ``grad w_ij = wf_ij r_ij`` and
+        ``r_ij . grad w_ij / |r_ij|^2 = wf_ij``: computed once per pair by the geometry kernel
+        (``lay.wf``) and reused by every later pass over the same layout."""
         rn = r.norm()
-        return -self.kernel.dwdr(rn, h) * r / rn
+        return -self.kernel.dwdr(rn, h) / rn
 
     @ti.func
     def vol(self, geo: ti.template(), i, j):
@@ -195,12 +204,14 @@ class SPH2Engine:
     @ti.func
     def _moment_A(self, geo: ti.template(), acc: ti.template(), lay: ti.template(),
                   data: ti.template(), i, k, j, r):
-        acc += self.vol(geo, i, j) * self._grad_w(r, geo.h).outer_product(r)
+        wf = self._grad_w_factor(r, geo.h)
+        lay.wf[i, k] = wf
+        acc += (self.vol(geo, i, j) * wf) * r.outer_product(r)
 
     @ti.func
     def _moments_GST(self, geo: ti.template(), acc: ti.template(), lay: ti.template(),
                      data: ti.template(), i, k, j, r):
-        gwt = acc.L @ self._grad_w(r, geo.h)
+        gwt = acc.L @ (lay.wf[i, k] * r)
         for a in ti.static(range(self.dim)):
             lay.gwt[i, k, a] = gwt[a]
         s = self._s(r)
@@ -282,7 +293,7 @@ class SPH2Engine:
         Vj = self.vol(geo, i, j)
         acc.g1 += Vj * dphi * self._vec3(lay.gwt, i, k)
         # classical SUM Laplacian (uncorrected grad w), docs/operators.md §6.4
-        acc.lap_sum += 2.0 * Vj * dphi * r.dot(self._grad_w(r, geo.h)) / r.norm_sqr()
+        acc.lap_sum += 2.0 * Vj * dphi * lay.wf[i, k]  # r . grad w_ij / |r_ij|^2 = wf_ij
 
     @ti.func
     def _second_rhs(self, geo: ti.template(), acc: ti.template(), lay: ti.template(),
@@ -351,7 +362,7 @@ def allocate_layout(N: int, cap: int, dim: int) -> dict[str, np.ndarray]:
     n = n_unknowns(dim)
     z = np.zeros
     return dict(
-        L=z((N, dim, dim)), gwt=z((N, cap, dim)), G=z((N, n, dim)), T=z((N, n, dim)),
+        L=z((N, dim, dim)), gwt=z((N, cap, dim)), wf=z((N, cap)), G=z((N, n, dim)), T=z((N, n, dim)),
         M=z((N, n, n)), condA=z(N), flags=z(N, dtype=np.int32), R=z((N, n, n)), lam=z(N),
         dH=z(N), cond=z(N), sigma_min=z(N),
     )

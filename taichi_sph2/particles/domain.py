@@ -83,5 +83,8 @@ def min_image(d: ti.template(), box: ti.template()):
     for a in ti.static(range(d.n)):
         L = box[a]
         if L > 0.0:
-            out[a] = d[a] - L * ti.round(d[a] / L)
+            # 1/L is loop-invariant in a neighbour loop (hoisted): a product, not a division
+            # per pair; floor(q + 1/2) is one instruction where round() is a library call, and
+            # both differ from round(d/L) only at |d| = L/2, far outside any support
+            out[a] = d[a] - L * ti.floor(d[a] * (1.0 / L) + 0.5)
     return out
