@@ -7,6 +7,8 @@
         scene.dx=0.025 scene.t_end=2.0 hydra.sweep.dir=runs/ds025
     python scripts/dynamic_support_table.py runs/ds05 runs/ex05 runs/ds025
     python scripts/dynamic_support_table.py --figure docs/figures/dynamic_support.png runs/ds05 runs/ex05
+    python scripts/dynamic_support_table.py --times 0.5 1 1.5 2 --ratio-times 0.3 0.5 0.75 1 1.5 2 \
+        runs/orth05      # the orthogonal projection's grid to t = 2 s
 
 Prints markdown: one row per run (support, projection, dx, regularizer: status, the time
 reached, errors at output times while the run is alive) and, per support, the automatic
@@ -20,7 +22,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-TIMES = (0.25, 0.5, 0.75, 0.9)
+TIMES = (0.25, 0.5, 0.75, 0.9)  # output times of the run table (``--times``)
+RATIO_TIMES = (0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)  # of the oracle-ratio table (``--ratio-times``)
 FIXED = [f"fixed_lam1e-{k}" for k in range(1, 7)]
 
 
@@ -53,15 +56,15 @@ def f(v):
     return "–" if v != v else f"{v:.3g}"
 
 
-def main(dirs):
+def main(dirs, times=TIMES, ratio_times=RATIO_TIMES):
     rs = runs(dirs)
     print("| support | projection | dx | regularizer | status (t) | wall [s] | "
-          + " | ".join(f"t={t:g}: ERR u / ∇u / ∇²u" for t in TIMES) + " |")
-    print("|---|---|---|---|---|---|" + "---|" * len(TIMES))
+          + " | ".join(f"t={t:g}: ERR u / ∇u / ∇²u" for t in times) + " |")
+    print("|---|---|---|---|---|---|" + "---|" * len(times))
     for r in sorted(rs, key=lambda r: (r["dx"], r["projection"], r["support"], r["regularizer"])):
         alive = r["m"][r["m"]["t"] < (r["t_fail"] or 1e9) - 1e-9]
         cells = [" / ".join(f(at(alive, t, c)) for c in ("err_u", "err_grad_vx", "err_lap_vx"))
-                 for t in TIMES]
+                 for t in times]
         st = r["status"] if r["status"] == "ok" else f"{r['status']} at {r['t_fail']:g}"
         print(f"| {r['support']} | {r['projection']} | {r['dx']:g} | {r['regularizer']} | {st} | "
               f"{r['wall']:.0f} | " + " | ".join(cells) + " |")
@@ -69,14 +72,15 @@ def main(dirs):
     print("Automatic regularizer against the best fixed λ of the grid at each time (ratio of "
           "ERR; only runs alive at that time compete):")
     print()
-    print("| support | dx | t | ERR ∇u: adaptive / best fixed (λ) | ERR ∇²u: adaptive / best fixed (λ) | none / best fixed (∇u, ∇²u) |")
-    print("|---|---|---|---|---|---|")
+    print("| support | projection | dx | t | ERR ∇u: adaptive / best fixed (λ) | "
+          "ERR ∇²u: adaptive / best fixed (λ) | none / best fixed (∇u, ∇²u) |")
+    print("|---|---|---|---|---|---|---|")
     key = lambda r: (r["support"], r["projection"], r["dx"])  # noqa: E731
     for k in sorted({key(r) for r in rs}):
         group = {r["regularizer"]: r for r in rs if key(r) == k}
-        if "adaptive" not in group or not any(g in group for g in FIXED) or k[1] != "approximate":
+        if "adaptive" not in group or not any(g in group for g in FIXED):
             continue
-        for t in (0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9):
+        for t in ratio_times:
             def alive(r):
                 return (r["t_fail"] is None or t < r["t_fail"] - 1e-9) and at(r["m"], t, "err_u") == at(r["m"], t, "err_u")
             fixed = [group[g] for g in FIXED if g in group and alive(group[g])]
@@ -92,7 +96,7 @@ def main(dirs):
             if none is not None and alive(none):
                 nb = " / ".join(f"{at(none['m'], t, c) / min(at(r['m'], t, c) for r in fixed):.2f}"
                                 for c in ("err_grad_vx", "err_lap_vx"))
-            print(f"| {k[0]} | {k[2]:g} | {t:g} | {cells[0]} | {cells[1]} | {nb} |")
+            print(f"| {k[0]} | {k[1]} | {k[2]:g} | {t:g} | {cells[0]} | {cells[1]} | {nb} |")
 
 
 def figure(dirs, path, regs=("none", "fixed_lam1e-4", "adaptive")):
@@ -126,4 +130,11 @@ if __name__ == "__main__":
     if args and args[0] == "--figure":
         figure(args[2:], args[1])
     else:
-        main(args)
+        import argparse
+
+        ap = argparse.ArgumentParser()
+        ap.add_argument("dirs", nargs="+")
+        ap.add_argument("--times", type=float, nargs="+", default=TIMES)
+        ap.add_argument("--ratio-times", type=float, nargs="+", default=RATIO_TIMES)
+        a = ap.parse_args(args)
+        main(a.dirs, a.times, a.ratio_times)

@@ -49,8 +49,8 @@ def _spec_value(spec, rt, group, key):
     if group == "projection":  # a projection is the scene's PPE effect
         for name in ("exact", "orthogonal"):
             if f"{name}_projection" in spec.effects:
-                return name
-        return "approximate"
+                return name if key == "name" else spec.effects[f"{name}_projection"].get(key)
+        return "approximate" if key == "name" else None
     return getattr({"time": spec.time, "runtime": rt}.get(group, spec), key)
 
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from helpers import compose_cfg, run_job
-from tolerances import REFERENCE_REL, REORDER_REL, REORDER_ROUNDOFF_REL
+from tolerances import REFERENCE_REL, REORDER_PRESSURE_ABS, REORDER_REL, REORDER_ROUNDOFF_REL
 from taichi_sph2.effects import make_effect
 from taichi_sph2.effects.base import ParticleState, Pipeline, StepContext
 from taichi_sph2.operators.service import Operators
@@ -227,9 +227,11 @@ def test_reordering_particles_changes_nothing_but_round_off(tmp_path, scene, reg
     assert m["n_reorders"].max() >= 1
     cols = [c for c in ref.columns if c.startswith(("err_", "div_", "ke"))]
     assert cols
-    rtol = REORDER_ROUNDOFF_REL if scene.endswith("kinematic") else REORDER_REL
+    kinematic = scene.endswith("kinematic")
+    rtol = REORDER_ROUNDOFF_REL if kinematic else REORDER_REL
     for c in cols:
-        assert np.allclose(m[c], ref[c], rtol=rtol, atol=1e-13), c
+        atol = 1e-13 if kinematic or not c.startswith("err_") else REORDER_PRESSURE_ABS
+        assert np.allclose(m[c], ref[c], rtol=rtol, atol=atol), c
     snaps = sorted((tmp_path / "re" / "snapshots").glob("*.npz"))
     if snaps:  # identity kept: ids are a permutation, positions follow them
         z, zr = np.load(snaps[-1]), np.load(sorted((tmp_path / "ref" / "snapshots").glob("*.npz"))[-1])

@@ -35,6 +35,14 @@ TABLE_ABS = 6e-5
 REORDER_ROUNDOFF_REL = 1e-10
 REORDER_REL = 1e-6
 
+#: The same, absolute, for the error metrics of a run with a pressure solve. ERR metrics are
+#: relative to the exact field's norm, so a change delta of the computed pressure gradient
+#: (relative to the exact one) moves err_grad_p by at most delta, however small err_grad_p
+#: itself is: at dx = 0.1 it is 0.0018, and the different Krylov path moved it by 4e-9
+#: (2.3e-6 of its value, above REORDER_REL). 1e-7 leaves 25x margin; a lost permutation of any
+#: particle array changes the metrics by 1e-3 or more.
+REORDER_PRESSURE_ABS = 1e-7
+
 #: debug=tiny run of any regularizer (dx = 0.125, k = pi; static: n = 12, k = 2 pi): the
 #: full inverse's relative errors there are 0.03-0.13 (err_p the largest), so every error
 #: stays below 0.2 on a sound run; a blow-up or a wrong operator is off by far more.

@@ -42,7 +42,8 @@ template: |
                  M close to the lattice's H0)
     projection   the pressure Poisson operator: approximate (default, the SPH(2)
                  Laplacian), exact (K = D G, the step's own divergence of its gradient),
-                 orthogonal (the nearest field the SPH(2) divergence calls divergence-free)
+                 orthogonal (the nearest field the SPH(2) divergence calls divergence-free;
+                 projection.solver=cg (default) or direct)
     time         time step: fixed (default, dt = 1e-3 s), cfl
     output       metrics cadence, output times, snapshot formats (npz, vtu, xdmf) and
                  cadence, checkpoints: default
