@@ -20,8 +20,6 @@ and prints a markdown table with the load average.
 import argparse
 import os
 import platform
-import re
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -32,6 +30,7 @@ import pandas as pd
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from analysis.tables import pareto_front  # noqa: E402
+from pysph_runner import run_taylor_green  # noqa: E402
 from tgv_time_step import run_ours  # noqa: E402
 
 TIMES = (0.5, 1.0)  # [s] our time; PySPH's is half
@@ -46,26 +45,18 @@ OURS = {"frames + orthogonal, dt = 1e-3": (1600, []),
 
 
 def pysph(exe, scheme, nx, out: Path) -> dict:
-    d = out / f"pysph_{scheme}_{nx}"
-    env = {**os.environ, "HOME": str(out), "MPLCONFIGDIR": str(out / "mpl"),
-           "OMP_NUM_THREADS": "1", "MPLBACKEND": "Agg"}
     load = os.getloadavg()[0]
-    p = subprocess.run([exe, "run", "taylor_green", "--scheme", scheme, "--nx", str(nx),
-                        "--re", "2000", "--tf", str(TIMES[-1] / 2), "-d", str(d), "--pfreq", "20"],
-                       env=env, capture_output=True, text=True, timeout=3600)
-    took = re.search(r"Run took:\s*([0-9.]+)", p.stdout + p.stderr)
+    run = run_taylor_green(exe, scheme, nx, TIMES[-1] / 2, out / f"pysph_{scheme}_{nx}", pfreq=20)
     row = {"code": "PySPH 1.0b2", "variant": f"{scheme}, nx = {nx}", "N": nx * nx, "load": load,
-           "cost_s_per_s": float(took.group(1)) / TIMES[-1] if took else np.nan}
-    res = d / "results.npz"
-    if res.exists():
-        z = np.load(res)
-        t = 2 * np.asarray(z["t"])
+           "cost_s_per_s": run.loop_s / TIMES[-1]}
+    if run.results is not None:
+        t = 2 * np.asarray(run.results["t"])
         for T in TIMES:  # linear between its outputs (every 20 steps); none past its end
             ok = t[-1] >= T * (1 - 1e-6)
-            row[f"l1_{T:g}"] = float(np.interp(T, t, z["l1"])) if ok else np.nan
-    row["status"] = "ok" if p.returncode == 0 and res.exists() else f"rc {p.returncode}"
-    if p.returncode != 0:
-        row["error"] = " ".join((p.stderr or p.stdout).split()[-40:])
+            row[f"l1_{T:g}"] = float(np.interp(T, t, run.results["l1"])) if ok else np.nan
+    row["status"] = "ok" if run.returncode == 0 and run.results is not None else f"rc {run.returncode}"
+    if run.returncode != 0:
+        row["error"] = " ".join(run.output.split()[-40:])
         if "too many cells" in row["error"]:   # its particles flew apart
             row["status"] = "blown up"
     return _blown_up(row)

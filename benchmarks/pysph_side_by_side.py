@@ -13,7 +13,6 @@ compiling step) and the PySPH-compatible l1 (speed), linf (max-speed decay) and 
 
 import argparse
 import os
-import re
 import subprocess
 import sys
 import tempfile
@@ -23,28 +22,27 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from pysph_runner import run_taylor_green  # noqa: E402
+
 
 def run_pysph(exe, scheme, openmp, tf, nx, workdir):
-    out = Path(workdir) / f"{scheme}_{'omp' if openmp else 'serial'}"
-    env = {**os.environ, "HOME": str(workdir), "MPLCONFIGDIR": str(Path(workdir) / "mpl"),
-           "OMP_NUM_THREADS": "2" if openmp else "1"}
-    cmd = [exe, "run", "taylor_green", "--scheme", scheme, "--nx", str(nx), "--re", "2000",
-           "--tf", str(tf), "-d", str(out), "--pfreq", "1000000"] + (["--openmp"] if openmp else [])
     t = time.perf_counter()
-    p = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=1800)
+    run = run_taylor_green(exe, scheme, nx, tf,
+                           Path(workdir) / f"{scheme}_{'omp' if openmp else 'serial'}",
+                           openmp=openmp, timeout=1800)
     wall = time.perf_counter() - t
-    took = re.search(r"Run took:\s*([0-9.]+)", p.stdout + p.stderr)
-    res = np.load(out / "results.npz") if (out / "results.npz").exists() else None
+    res = run.results
     # the last output file is written at the final iteration: taylor_green_<iteration>.hdf5
-    iters = [int(f.stem.rsplit("_", 1)[1]) for f in out.glob("taylor_green_*.hdf5")]
+    iters = [int(f.stem.rsplit("_", 1)[1]) for f in run.out.glob("taylor_green_*.hdf5")]
     steps = max(iters) if iters else None
-    row = dict(code="PySPH 1.0b2", scheme=scheme, openmp=openmp, wall_s=wall,
-               loop_s=float(took.group(1)) if took else np.nan, steps=steps, rc=p.returncode)
+    row = dict(code="PySPH 1.0b2", scheme=scheme, openmp=openmp, wall_s=wall, loop_s=run.loop_s,
+               steps=steps, rc=run.returncode)
     if res is not None:
         row.update(l1=float(res["l1"][-1]), linf=float(res["linf"][-1]),
                    p_l1=float(res["p_l1"][-1]) if "p_l1" in res else np.nan, t=float(res["t"][-1]))
-    if p.returncode != 0:
-        row["error"] = (p.stderr or p.stdout)[-500:]
+    if run.returncode != 0:
+        row["error"] = run.output[-500:]
     return row
 
 

@@ -7,8 +7,8 @@
         scene.dx=0.025 scene.t_end=2.0 hydra.sweep.dir=runs/ds025
     python scripts/dynamic_support_table.py runs/ds05 runs/ex05 runs/ds025
     python scripts/dynamic_support_table.py --figure docs/figures/dynamic_support.png runs/ds05 runs/ex05
-    python scripts/dynamic_support_table.py --times 0.5 1 1.5 2 --ratio-times 0.3 0.5 0.75 1 1.5 2 \
-        runs/orth05      # the orthogonal projection's grid to t = 2 s
+    python scripts/dynamic_support_table.py runs/orth05 --times 0.5 1 1.5 2 \
+        --ratio-times 0.3 0.5 0.75 1 1.5 2     # the orthogonal projection's grid to t = 2 s
 
 Prints markdown: one row per run (support, projection, dx, regularizer: status, the time
 reached, errors at output times while the run is alive) and, per support, the automatic

@@ -1,0 +1,37 @@
+"""One way to run PySPH's ``taylor_green`` example for the benchmarks that compare with it
+(benchmarks/pysph_side_by_side.py, benchmarks/pareto_tgv.py): its environment (a private
+HOME and matplotlib directory, the thread count), the command and the "Run took" parse."""
+
+import os
+import re
+import subprocess
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+
+@dataclass
+class PySPHRun:
+    returncode: int
+    output: str  # stdout and stderr
+    loop_s: float  # PySPH's own "Run took" (its solver loop) [s]; nan if it did not say
+    results: dict | None  # results.npz (t, l1, linf, p_l1, ...) if written
+    out: Path
+
+
+def run_taylor_green(exe, scheme: str, nx: int, tf: float, out: Path, openmp: bool = False,
+                     pfreq: int = 1000000, timeout: float = 3600) -> PySPHRun:
+    """``pysph run taylor_green --scheme S --nx N --re 2000 --tf T`` into ``out`` (PySPH's time;
+    the matched case of docs/metrics.md §8), serial or with OpenMP on 2 threads."""
+    out = Path(out)
+    env = {**os.environ, "HOME": str(out.parent), "MPLCONFIGDIR": str(out.parent / "mpl"),
+           "MPLBACKEND": "Agg", "OMP_NUM_THREADS": "2" if openmp else "1"}
+    cmd = [str(exe), "run", "taylor_green", "--scheme", scheme, "--nx", str(nx), "--re", "2000",
+           "--tf", str(tf), "-d", str(out), "--pfreq", str(pfreq)] + (["--openmp"] if openmp else [])
+    p = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=timeout)
+    text = p.stdout + p.stderr
+    took = re.search(r"Run took:\s*([0-9.]+)", text)
+    res = out / "results.npz"
+    return PySPHRun(p.returncode, text, float(took.group(1)) if took else float("nan"),
+                    dict(np.load(res)) if res.exists() else None, out)
