@@ -18,6 +18,15 @@ from taichi_sph2.particles.domain import Domain
 from taichi_sph2.particles.neighbors import COINCIDENT_FRACTION
 
 
+def _inputs(positions, values, volumes, h, kernel):
+    """``(x, phi (N, K), V, kernel, support radius)`` as f64 arrays."""
+    x = np.asarray(positions, dtype=np.float64)
+    phi = np.asarray(values, dtype=np.float64)
+    ker = make_kernel(kernel, x.shape[1])
+    return (x, phi[:, None] if phi.ndim == 1 else phi, np.asarray(volumes, dtype=np.float64),
+            ker, ker.support_radius(h))
+
+
 def reference_operators(positions, values, volumes, h, domain: Domain, kernel: str = "wendland_c2",
                         frames=None):
     """All SPH(2) quantities for every particle; ``values`` is (N, K).
@@ -32,13 +41,8 @@ def reference_operators(positions, values, volumes, h, domain: Domain, kernel: s
     frame; ``g1, g2, x, lap`` are physical; ``lap_ni`` and ``lap_sum`` are the frame's. None: the
     identity (the fixed isotropic support).
     """
-    x = np.asarray(positions, dtype=np.float64)
-    phi = np.asarray(values, dtype=np.float64)
-    phi = phi[:, None] if phi.ndim == 1 else phi
-    V = np.asarray(volumes, dtype=np.float64)
+    x, phi, V, ker, rc = _inputs(positions, values, volumes, h, kernel)
     N, dim = x.shape
-    ker = make_kernel(kernel, dim)
-    rc = ker.support_radius(h)
     d = domain.min_image_np(x[None, :, :] - x[:, None, :])  # d[i, j] = r_ij = r_j - r_i
     if frames is not None:
         B = np.asarray(frames, dtype=np.float64)
@@ -95,13 +99,8 @@ def sparse_reference_operators(positions, values, volumes, h, domain: Domain,
     import scipy.sparse as sp
     from scipy.spatial import cKDTree
 
-    x = np.asarray(positions, dtype=np.float64)
-    phi = np.asarray(values, dtype=np.float64)
-    phi = phi[:, None] if phi.ndim == 1 else phi
-    V = np.asarray(volumes, dtype=np.float64)
+    x, phi, V, ker, rc = _inputs(positions, values, volumes, h, kernel)
     N, dim = x.shape
-    ker = make_kernel(kernel, dim)
-    rc = ker.support_radius(h)
     if all(domain.periodic):
         lo = np.asarray(domain.lower)
         tree = cKDTree(domain.wrap(x) - lo, boxsize=np.asarray(domain.length))
