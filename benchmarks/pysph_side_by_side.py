@@ -34,7 +34,9 @@ def run_pysph(exe, scheme, openmp, tf, nx, workdir):
     wall = time.perf_counter() - t
     res = run.results
     # the last output file is written at the final iteration: taylor_green_<iteration>.hdf5
-    iters = [int(f.stem.rsplit("_", 1)[1]) for f in run.out.glob("taylor_green_*.hdf5")]
+    # (.npz without h5py)
+    iters = [int(f.stem.rsplit("_", 1)[1]) for f in run.out.glob("taylor_green_*.*")
+             if f.suffix in (".hdf5", ".npz") and f.stem.rsplit("_", 1)[1].isdigit()]
     steps = max(iters) if iters else None
     row = dict(code="PySPH 1.0b2", scheme=scheme, openmp=openmp, wall_s=wall, loop_s=run.loop_s,
                steps=steps, rc=run.returncode)
