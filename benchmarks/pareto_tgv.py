@@ -13,7 +13,7 @@ variant of the package that reaches 1 s) at three time steps, and the paper's sc
 breaks down at 0.26 s: no point). Error: the PySPH-compatible ``l1`` of the speed
 (docs/metrics.md §8) at our t = 0.5 s and 1 s; cost: loop wall seconds (PySPH's "Run took",
 ours without the compiling first step) per simulated second of our time. Writes
-``OUT/pareto.csv`` and ``OUT/pareto.png`` (the front from :func:`analysis.tables.pareto_front`)
+``OUT/pareto.csv`` and ``OUT/pareto.png`` (the analysis package's :func:`analysis.figures.cost.codes_pareto`)
 and prints a markdown table with the load average.
 """
 
@@ -85,27 +85,11 @@ def ours(name, spec, out: Path, k: int) -> dict:
 
 
 def figure(df: pd.DataFrame, path: Path) -> None:
-    import matplotlib
+    """The analysis package's code-against-code Pareto figure, written atomically."""
+    from analysis.figures.cost import codes_pareto
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, len(TIMES), figsize=(10, 4.2))
-    for ax, T in zip(axes, TIMES):
-        e = df[f"l1_{T:g}"]
-        front = pareto_front(df["cost_s_per_s"], e)
-        for code, mk in (("taichi_sph2", "o"), ("PySPH 1.0b2", "s")):
-            sel = df["code"] == code
-            ax.scatter(df.loc[sel, "cost_s_per_s"], e[sel], marker=mk, label=code)
-            for _, r in df[sel & np.isfinite(e)].iterrows():
-                ax.annotate(r["variant"], (r["cost_s_per_s"], r[f"l1_{T:g}"]), fontsize=6)
-        f = df[front].sort_values("cost_s_per_s")
-        ax.plot(f["cost_s_per_s"], f[f"l1_{T:g}"], "k--", lw=0.8, label="Pareto front")
-        ax.set(xscale="log", yscale="log", xlabel="loop wall s per simulated s",
-               ylabel="l1 (speed)", title=f"t = {T:g} s (ours)")
-        ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=7)
-    fig.tight_layout()
+    fig, _ = codes_pareto(df, [f"l1_{T:g}" for T in TIMES], [f"t = {T:g} s (ours)" for T in TIMES],
+                          ylabel="l1 (speed)")
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp.png")
     fig.savefig(tmp, dpi=110)
     os.replace(tmp, path)

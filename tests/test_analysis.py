@@ -93,6 +93,20 @@ def test_empty_directory_gives_a_clear_message(tmp_path):
     assert out.returncode != 0 and "no runs found" in out.stderr
 
 
+def test_codes_pareto_marks_the_front_over_all_codes_per_panel():
+    """The code-against-code figure (benchmarks/pareto_tgv.py) draws one panel per time and
+    marks, in each, the points no other point beats on both cost and error, whichever code."""
+    from analysis.figures.cost import codes_pareto
+
+    df = pd.DataFrame({"code": ["a", "a", "b", "b"], "variant": ["a1", "a2", "b1", "b2"],
+                       "cost_s_per_s": [1.0, 10.0, 2.0, 5.0],
+                       "e1": [0.5, 0.01, 0.6, 0.02], "e2": [0.5, 0.3, 0.1, np.nan]})
+    fig, fronts = codes_pareto(df, ["e1", "e2"], ["t1", "t2"])
+    assert len(fig.axes) == 2
+    assert fronts[0].tolist() == [True, True, False, True]   # b1 beaten by a1; b2 by none
+    assert fronts[1].tolist() == [True, False, True, False]  # a2 beaten by b1; b2 no error
+
+
 def test_pareto_front_on_a_constructed_example():
     cost = [1.0, 2.0, 3.0, 1.5, 4.0, np.nan]
     err = [5.0, 2.0, 1.0, 6.0, 1.0, 0.1]

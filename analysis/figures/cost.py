@@ -1,5 +1,6 @@
-"""Accuracy against cost (one point per run, Pareto front marked) and convergence (error
-against dx, log-log, with O(dx) and O(dx^2) guides)."""
+"""Accuracy against cost (one point per run, Pareto front marked), the same for several codes
+side by side at several times, and convergence (error against dx, log-log, with O(dx) and
+O(dx^2) guides)."""
 
 import numpy as np
 
@@ -45,6 +46,35 @@ def accuracy_vs_cost(points, error: str, cost: str = "wall_per_step_s"):
     full = np.zeros(len(points), bool)
     full[has] = front
     return fig, full
+
+
+def codes_pareto(df, errors: list[str], titles: list[str], cost: str = "cost_s_per_s",
+                 codes=None, ylabel: str | None = None):
+    """One panel per error column: every row of ``df`` (``code``, ``variant``, ``cost`` and
+    the error columns) a point, marker by code, annotated with its variant, and the Pareto
+    front over all codes dashed (benchmarks/pareto_tgv.py). Returns the figure and the front
+    mask of each panel (aligned with ``df``)."""
+    codes = list(dict.fromkeys(df["code"])) if codes is None else codes
+    fig, axes = plt.subplots(1, len(errors), figsize=(5 * len(errors), 4.2), squeeze=False)
+    fronts = []
+    for ax, err, title in zip(axes[0], errors, titles):
+        e = df[err]
+        front = pareto_front(df[cost], e)
+        fronts.append(np.asarray(front))
+        for code, mk in zip(codes, "os^vD"):
+            sel = df["code"] == code
+            ax.scatter(df.loc[sel, cost], e[sel], marker=mk, label=code)
+            for _, r in df[sel & np.isfinite(e)].iterrows():
+                ax.annotate(r["variant"], (r[cost], r[err]), fontsize=6)
+        f = df[front].sort_values(cost)
+        ax.plot(f[cost], f[err], "k--", lw=0.8, label="Pareto front")
+        ax.set(xscale="log", yscale="log", xlabel="loop wall s per simulated s",
+               ylabel=ylabel or err,
+               title=title)
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig, fronts
 
 
 def convergence(df, x: str, errors: list[str], by: str = "label"):
