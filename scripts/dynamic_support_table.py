@@ -48,8 +48,14 @@ def runs(dirs):
 
 
 def at(m, t, col):
+    """``col`` at time ``t``: the metrics row at ``t``, or (a CFL run, whose steps need not land
+    on ``t``) linear between the two rows around it; nan outside the rows' time range."""
     row = m[(m["t"] - t).abs() < 1e-9]
-    return float(row[col].iloc[0]) if len(row) else float("nan")
+    if len(row):
+        return float(row[col].iloc[0])
+    if len(m) < 2 or not m["t"].iloc[0] < t < m["t"].iloc[-1]:
+        return float("nan")
+    return float(np.interp(t, m["t"], m[col]))
 
 
 def f(v):
