@@ -12,8 +12,6 @@ compiling step) and the PySPH-compatible l1 (speed), linf (max-speed decay) and 
 """
 
 import argparse
-import os
-import subprocess
 import sys
 import tempfile
 import time
@@ -24,6 +22,7 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from pysph_runner import run_taylor_green  # noqa: E402
+from tgv_time_step import run_ours as run_ours_cli  # noqa: E402
 
 
 def run_pysph(exe, scheme, openmp, tf, nx, workdir):
@@ -49,20 +48,20 @@ def run_pysph(exe, scheme, openmp, tf, nx, workdir):
 
 
 def run_ours(tf, threads, workdir, nx):
-    out = Path(workdir) / f"ours_{threads}"
-    env = {**os.environ, "TI_SKIP_VERSION_CHECK": "ON"}
+    """The package's run through the helper the Pareto and time-step benchmarks use: loop
+    wall seconds without the compiling first step (result.json's ``wall_loop_s``, which like
+    PySPH's "Run took" includes the metrics and output work)."""
     t = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "taichi_sph2", f"scene.t_end={tf}", f"scene.dx={2.0 / nx}",
-                    f"runtime.cpu_max_num_threads={threads}", "output.snapshots=false",
-                    f"hydra.run.dir={out}"], env=env, check=True, capture_output=True)
+    res, m, per_sim_s = run_ours_cli(Path(workdir) / f"ours_{threads}",
+                                     [f"scene.t_end={tf}", f"scene.dx={2.0 / nx}",
+                                      "output.snapshots=false"], threads)
     wall = time.perf_counter() - t
-    m = pd.read_csv(out / "metrics.csv")
     last = m.iloc[-1]
-    steps = int(last["step"])
-    loop = float(last["wall_total_s"] - last["wall_first_step_s"])
     return dict(code="taichi_sph2", scheme="ISPH SPH(2), FI", openmp=threads > 1, wall_s=wall,
-                loop_s=loop, steps=steps, l1=float(last["l1"]), linf=float(last["linf"]),
-                p_l1=float(last.get("p_l1", np.nan)), t=float(last["t"]), rc=0)
+                loop_s=per_sim_s * float(last["t"]), steps=int(last["step"]),
+                l1=float(last["l1"]), linf=float(last["linf"]),
+                p_l1=float(last.get("p_l1", np.nan)), t=float(last["t"]),
+                rc=0 if res["status"] == "ok" else 1)
 
 
 def main():

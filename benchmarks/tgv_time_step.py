@@ -38,7 +38,8 @@ GROUPS = {
 
 def run_ours(out: Path, overrides: list[str], threads: int):
     """One CLI run of the package: ``(result.json, metrics, loop wall s per simulated s)``,
-    the loop without its first (compiling) step. Shared with benchmarks/pareto_tgv.py."""
+    the loop without its first (compiling) step. Shared with benchmarks/pareto_tgv.py and
+    benchmarks/pysph_side_by_side.py."""
     cmd = [sys.executable, "-m", "taichi_sph2", *overrides,
            f"runtime.cpu_max_num_threads={threads}", f"hydra.run.dir={out}"]
     subprocess.run(cmd, check=False, capture_output=True)

@@ -81,7 +81,9 @@ class Job:
             writer.log_start(i)
             bar.start(i)
 
-        commit = git_commit() if self.spec.checkpoint_every is not None else None
+        # the code that runs is the code at the start: a commit made during a long run must not
+        # be recorded as its source (result.json and checkpoints alike)
+        commit = git_commit()
 
         def on_checkpoint(step, t, reason, arrays, dt):
             checkpoint.write(self.out_dir, step, arrays, {
@@ -107,7 +109,7 @@ class Job:
         try:
             payload = {
                 "status": status, "info": info, "wall_s": wall, "config": config,
-                "versions": runtime.versions(), "git_commit": git_commit(),
+                "versions": runtime.versions(), "git_commit": commit,
                 "summary": last,
             }
             if restarts:

@@ -280,3 +280,17 @@ def test_config_and_scene_classes_import_no_taichi():
                          cwd=ROOT)
     n, imported = out.stdout.split()
     assert int(n) >= 3 and imported == "False"
+
+
+def test_orthogonal_projection_takes_the_group_and_the_effect_options():
+    """projection=orthogonal puts one orthogonal_projection where the scene's PPE was, with the
+    scene's rho, the group's solver and the options a user set on the effect itself."""
+    from taichi_sph2.config.build import build_spec
+
+    spec, _ = build_spec(compose_cfg(["projection=orthogonal", "projection.solver=direct",
+                                      "+scene.effects.orthogonal_projection.shift=0.03"]))
+    names = list(spec.effects)
+    assert names.count("orthogonal_projection") == 1
+    assert "pressure_projection" not in names and "pressure_correction" not in names
+    assert names.index("orthogonal_projection") < names.index("position_update")
+    assert spec.effects["orthogonal_projection"] == {"rho": 1.0, "solver": "direct", "shift": 0.03}

@@ -152,6 +152,25 @@ def test_metrics_row_that_fails_is_truncated_away(tmp_path, monkeypatch):
     assert list(pd.read_csv(tmp_path / "metrics.csv")["t"]) == [0.0, 0.2]
 
 
+def test_result_records_the_commit_the_run_started_from(tmp_path, monkeypatch):
+    """A commit made while a long run goes on is not its source: result.json keeps the
+    commit read when the job started."""
+    from helpers import run_job
+
+    head = {"commit": "start-commit"}
+    row = writer_mod.RunWriter.row
+
+    def row_then_commit(self, r):  # a commit lands while the run writes its rows
+        row(self, r)
+        head["commit"] = "later-commit"
+
+    monkeypatch.setattr(writer_mod, "git_commit", lambda: head["commit"])
+    monkeypatch.setattr(writer_mod.RunWriter, "row", row_then_commit)
+    res, _ = run_job(tmp_path / "run", ["debug=tiny", "scene=taylor_green_kinematic"])
+    assert head["commit"] == "later-commit"
+    assert res["git_commit"] == "start-commit"
+
+
 # -- exit codes and the last line (item 6) ---------------------------------------------------
 
 def test_ok_run_exits_0_and_its_last_line_tells_time_errors_and_wall(tmp_path):

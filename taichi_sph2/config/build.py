@@ -154,10 +154,13 @@ def _projection(cfg: DictConfig, effects: dict) -> None:
         raise ValueError(f"projection={name}: scene {cfg.scene.name!r} has no pressure projection")
     params = dict(effects["pressure_projection"] or {})
     new = {"exact": "exact_projection", "orthogonal": "orthogonal_projection"}[name]
-    kw = {"rho": params.get("rho", 1.0)} | ({"solver": solver} if solver else {})
+    # the effect's own options a user set (``+scene.effects.orthogonal_projection.shift=..``)
+    # go on top of what the projection group gives, in the place of the PPE
+    kw = ({"rho": params.get("rho", 1.0)} | ({"solver": solver} if solver else {})
+          | dict(effects.get(new) or {}))
     items = [(new, kw) if e == "pressure_projection"
              else (e, p) for e, p in effects.items()
-             if not (name == "orthogonal" and e == "pressure_correction")]
+             if e != new and not (name == "orthogonal" and e == "pressure_correction")]
     effects.clear()
     effects.update(items)
 

@@ -91,7 +91,7 @@ class ProjectionConf:
 
     # approximate: the SPH(2) Laplacian; exact: K = D G; orthogonal: min-norm onto ker D
     name: str = "approximate"
-    solver: Optional[str] = None  # orthogonal only: cg (its default, Jacobi-CG) or direct (sparse LU)
+    solver: Optional[str] = None  # orthogonal only: cg (its default) or direct (sparse LU)
 
 
 @dataclass

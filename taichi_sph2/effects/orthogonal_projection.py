@@ -37,15 +37,15 @@ error still passes 5 % at 0.73 s.
 
 The solve (``solver``): ``cg`` (default), conjugate gradients (SciPy) with the Jacobi
 preconditioner, started from the previous step's ``psi``, to ``||r|| <= rtol ||D u*||``
-(``rtol`` 1e-10: the difference to the direct solve is ~1e-10 of ``psi``); ``direct``, the
+(``rtol`` 1e-10: it differs from the direct solve by 2e-11 to 2e-9 of max ``|psi|``); ``direct``, the
 sparse LU of SciPy (SuperLU). ``S + eps I`` is symmetric positive definite with condition
 number ~ max eig / eps ~ 1e4, so CG needs ~``sqrt(1e4)`` iterations, each one sparse matvec.
-Measured on the matrices of the Taylor-Green run with ``support=deformation`` (69-184
-non-zeros per row; BENCHMARKS.md §13): N = 1600, 19-37 ms against 141-210 ms for SuperLU;
-N = 6400, 0.14 s against 2.7 s. Algebraic multigrid (pyamg, smoothed aggregation or
-Ruge-Stuben) as the preconditioner was slower than Jacobi (60-120 CG iterations at 3-8x
-Jacobi's cost per iteration): the shifted near-null modes are checkerboards, not the smooth
-modes AMG coarsens.
+Measured on the run's own systems with ``support=deformation`` (69-184 non-zeros per row,
+from a zero guess; benchmarks/orthogonal_solve.py, BENCHMARKS.md §13.1): N = 1600, 18-46 ms
+against 144-219 ms for SuperLU; N = 6400, 87-154 ms against 2.9 s. Algebraic multigrid
+(pyamg, smoothed aggregation or Ruge-Stuben) as the preconditioner was slower than Jacobi
+(61-125 CG iterations, 91-483 ms with its setup): the shifted near-null modes are
+checkerboards, not the smooth modes AMG coarsens.
 
 The pressure it writes is ``p = -rho/dt V^-1 psi`` (zero mean), so that
 ``u^{n+1} = u* - dt/rho G* p``, and ``grad_p = G* p``. This effect replaces both

@@ -2,7 +2,7 @@
 
 ``reference_operators``: dense all-pairs, O(N^2) memory, meant for N up to a few thousand.
 ``sparse_reference_operators``: the same operator on a pair list (SciPy's k-d tree and sparse
-row sums), O(pairs) memory, the NumPy/SciPy baseline of benchmarks/operators.py. They share
+row sums), O(pairs) memory, the NumPy/SciPy baseline of benchmarks/operator_vs_numpy.py. They share
 nothing with the Taichi engine except the kernel's NumPy shape functions (themselves checked
 by quadrature) and the monomial ordering. Also computes the lattice moment matrix ``H0`` and
 the continuum one (docs/operators.md §5.4).

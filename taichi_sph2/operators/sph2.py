@@ -36,9 +36,9 @@ GEOMETRY = ti.types.argpack(x=_nd(2), V=_nd(1), nbr=_nd(2, ti.i32), count=_nd(1,
 #: what one particle configuration gives (geometry kernel, then the regularizer's solve)
 LAYOUT_KEYS = ("L", "gwt", "wf", "G", "T", "M", "condA", "flags", "R", "lam", "dH", "cond",
                "sigma_min")
-LAYOUT = ti.types.argpack(L=_nd(3), gwt=_nd(3), wf=_nd(2), G=_nd(3), T=_nd(3), M=_nd(3), condA=_nd(1),
-                          flags=_nd(1, ti.i32), R=_nd(3), lam=_nd(1), dH=_nd(1), cond=_nd(1),
-                          sigma_min=_nd(1))
+LAYOUT = ti.types.argpack(L=_nd(3), gwt=_nd(3), wf=_nd(2), G=_nd(3), T=_nd(3), M=_nd(3),
+                          condA=_nd(1), flags=_nd(1, ti.i32), R=_nd(3), lam=_nd(1), dH=_nd(1),
+                          cond=_nd(1), sigma_min=_nd(1))
 #: K fields on one layout: values and offsets in, operators out (``stats``: pooled policies)
 FIELD_KEYS = ("phi", "b", "g1", "y", "x", "g2", "lap", "lap_ni", "lap_sum", "lam_fields", "stats")
 #: (members prefixed ``f_``: Taichi puts argpack members of one kernel in one namespace)
@@ -362,9 +362,9 @@ def allocate_layout(N: int, cap: int, dim: int) -> dict[str, np.ndarray]:
     n = n_unknowns(dim)
     z = np.zeros
     return dict(
-        L=z((N, dim, dim)), gwt=z((N, cap, dim)), wf=z((N, cap)), G=z((N, n, dim)), T=z((N, n, dim)),
-        M=z((N, n, n)), condA=z(N), flags=z(N, dtype=np.int32), R=z((N, n, n)), lam=z(N),
-        dH=z(N), cond=z(N), sigma_min=z(N),
+        L=z((N, dim, dim)), gwt=z((N, cap, dim)), wf=z((N, cap)), G=z((N, n, dim)),
+        T=z((N, n, dim)), M=z((N, n, n)), condA=z(N), flags=z(N, dtype=np.int32),
+        R=z((N, n, n)), lam=z(N), dH=z(N), cond=z(N), sigma_min=z(N),
     )
 
 
