@@ -1,6 +1,6 @@
 # Primary config of `python -m taichi_sph2`. Groups mirror the code (scene/ declares its
-# effects, regularizer/, kernel/, support/, time/, output/, runtime/, neighbors/); experiment/, sweep/
-# and debug/ are optional overlays.
+# effects, regularizer/, kernel/, support/, projection/, hyperviscosity/, time/, output/,
+# runtime/, neighbors/); experiment/, sweep/ and debug/ are optional overlays.
 defaults:
   - _self_        # first: an experiment's own `study:` (and any group) overrides the values below
   - scene: taylor_green
@@ -12,6 +12,7 @@ defaults:
   - neighbors: cell_list
   - support: fixed
   - projection: approximate
+  - hyperviscosity: none
   - objective: default
   - experiment: null
   - sweep: null

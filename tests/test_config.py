@@ -51,11 +51,16 @@ def _spec_value(spec, rt, group, key):
             if f"{name}_projection" in spec.effects:
                 return name if key == "name" else spec.effects[f"{name}_projection"].get(key)
         return "approximate" if key == "name" else None
+    if group == "hyperviscosity":  # the hyperviscosity effect after the viscous predictor
+        hv = spec.effects.get("hyperviscosity")
+        if key == "name":
+            return "none" if hv is None else "sph2"
+        return 0.0 if hv is None else hv.get(key)
     return getattr({"time": spec.time, "runtime": rt}.get(group, spec), key)
 
 
 @pytest.mark.parametrize("group", ["scene", "regularizer", "kernel", "time", "output", "runtime",
-                                   "neighbors", "support", "projection"])
+                                   "neighbors", "support", "projection", "hyperviscosity"])
 def test_every_option_composes_and_validates(group):
     """Each option file composes, validates, and every value it sets reaches the run spec."""
     for option in _options(group):
@@ -294,3 +299,25 @@ def test_orthogonal_projection_takes_the_group_and_the_effect_options():
     assert "pressure_projection" not in names and "pressure_correction" not in names
     assert names.index("orthogonal_projection") < names.index("position_update")
     assert spec.effects["orthogonal_projection"] == {"rho": 1.0, "solver": "direct", "shift": 0.03}
+
+
+def test_hyperviscosity_follows_the_viscous_predictor():
+    """hyperviscosity=sph2 puts one hyperviscosity effect right after the viscous predictor
+    (before the support's deformation tracker and the projection), with the group's nu4; bad
+    values name their key."""
+    from taichi_sph2.config.build import build_spec
+
+    spec, _ = build_spec(compose_cfg(["hyperviscosity=sph2", "hyperviscosity.nu4=3e-5",
+                                      "support=deformation", "projection=orthogonal"]))
+    names = list(spec.effects)
+    assert names.count("hyperviscosity") == 1
+    assert names.index("hyperviscosity") == names.index("viscosity") + 1
+    assert names.index("hyperviscosity") < names.index("orthogonal_projection")
+    assert spec.effects["hyperviscosity"] == {"nu4": 3e-5}
+    assert "hyperviscosity" not in build_spec(compose_cfg([]))[0].effects
+    for bad, key in ((["hyperviscosity=sph2", "hyperviscosity.nu4=0"], "hyperviscosity.nu4"),
+                     (["hyperviscosity.nu4=1e-5"], "hyperviscosity.nu4"),
+                     (["hyperviscosity.name=explicit"], "hyperviscosity.name"),
+                     (["hyperviscosity=sph2", "scene=taylor_green_kinematic"], "viscous predictor")):
+        with pytest.raises(ValueError, match=re.escape(key)):
+            build_spec(compose_cfg(bad))

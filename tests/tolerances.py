@@ -106,3 +106,21 @@ ORTHOGONAL_CG_DIRECT_REL = 1e-6
 #: or doubled its error fails.
 ORTHOGONAL_SOLENOIDAL_MOVE_MAX = 0.05
 ORTHOGONAL_GRADIENT_KEPT_MAX = 0.5
+
+#: Hyperviscosity (docs/isph.md §5). <S u, w>_V = <u, S w>_V through two CG solves to rtol 1e-10
+#: of a system with kappa ~ 1e2 (c L^T V L ~ V): off by <= 1e-8 of the norms; a non-symmetric
+#: form (L L, or L^T L without V) is off by 1e-2 or more on the jittered layout.
+HV_SELF_ADJOINT_REL = 1e-8
+
+#: Decay rate of sin(2 pi x) on the 32^2 lattice against c k^4: off by the square of the SPH(2)
+#: Laplacian's truncation error (measured 0.46 % for L, 0.9 % for the rate); 3 % tells it from
+#: a wrong power of k or a missing volume (off by factors).
+HV_LATTICE_RATE_REL = 3e-2
+
+#: Scale selectivity at c |k|^4 = 1e-3 on the jittered 32^2 layout: the smooth mode keeps
+#: 1/(1 + 1e-3) of its norm in exact arithmetic (measured 0.99904; bar 0.998), random particle
+#: noise keeps 0.503 of its norm (bar 0.6), and an implicit second-order smoothing (I - c2 L)
+#: that damps the mode as much keeps 0.964 of the noise (bar: at least 0.9).
+HV_MODE_KEPT_MIN = 0.998
+HV_NOISE_KEPT_MAX = 0.6
+HV_SECOND_ORDER_NOISE_KEPT_MIN = 0.9

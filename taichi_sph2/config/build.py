@@ -67,6 +67,7 @@ def build_spec(cfg: DictConfig):
     _positive("neighbors.lam_A", nb["lam_A"], strict=False)
     support = _support(cfg, effects)
     _projection(cfg, effects)
+    _hyperviscosity(cfg, effects)
     rt = RuntimeConfig(**OmegaConf.to_container(cfg.runtime, resolve=True))
     rt.validate()
     objective(cfg).validate()
@@ -161,6 +162,32 @@ def _projection(cfg: DictConfig, effects: dict) -> None:
     items = [(new, kw) if e == "pressure_projection"
              else (e, p) for e, p in effects.items()
              if e != new and not (name == "orthogonal" and e == "pressure_correction")]
+    effects.clear()
+    effects.update(items)
+
+
+HYPERVISCOSITIES = ("none", "sph2")
+
+
+def _hyperviscosity(cfg: DictConfig, effects: dict) -> None:
+    """``hyperviscosity=sph2`` puts the ``hyperviscosity`` effect (docs/isph.md §5) right
+    after the scene's viscous predictor, whose ``u*`` it smooths before the projection."""
+    hv = cfg.hyperviscosity
+    if hv.name not in HYPERVISCOSITIES:
+        raise ValueError(f"hyperviscosity.name={hv.name!r} is not one of {list(HYPERVISCOSITIES)}")
+    if hv.name == "none":
+        if hv.nu4 != 0.0:
+            raise ValueError(f"hyperviscosity.nu4={hv.nu4}: hyperviscosity=none takes no nu4 "
+                             "(use hyperviscosity=sph2)")
+        return
+    _positive("hyperviscosity.nu4", hv.nu4)
+    if "viscosity" not in effects:
+        raise ValueError(f"hyperviscosity={hv.name}: scene {cfg.scene.name!r} has no viscous "
+                         "predictor (scene.effects.viscosity) to follow")
+    kw = {"nu4": float(hv.nu4)} | dict(effects.get("hyperviscosity") or {})
+    items = [(e, p) for e, p in effects.items() if e != "hyperviscosity"]
+    at = next(k + 1 for k, (e, _) in enumerate(items) if e == "viscosity")
+    items.insert(at, ("hyperviscosity", kw))
     effects.clear()
     effects.update(items)
 

@@ -95,6 +95,15 @@ class ProjectionConf:
 
 
 @dataclass
+class HyperviscosityConf:
+    """``hyperviscosity=``: numerical fourth-order dissipation of the predictor (effect
+    ``hyperviscosity``, docs/isph.md §5)."""
+
+    name: str = "none"  # none | sph2: (V + dt nu4 L^T V L) u** = V u*, L the SPH(2) Laplacian
+    nu4: float = 0.0  # [m^4/s] its coefficient (sph2 only)
+
+
+@dataclass
 class NeighborsConf:
     capacity: Optional[int] = None
     on_overflow: str = "grow"
@@ -106,6 +115,7 @@ GROUPS = {
     "scene": SceneConf, "regularizer": RegularizerConf, "kernel": KernelConf, "time": TimeStepping,
     "output": OutputConf, "runtime": RuntimeConfig, "neighbors": NeighborsConf,
     "objective": Objective, "support": SupportConf, "projection": ProjectionConf,
+    "hyperviscosity": HyperviscosityConf,
 }
 
 

@@ -1,0 +1,126 @@
+"""The hyperviscosity effect (docs/isph.md §5): ``(V + c L^T V L) u** = V u*`` with ``L`` the
+SPH(2) Laplacian. Oracles: the V-adjoint symmetry and the energy inequality of the symmetric
+form on a disordered layout, exactness for linear fields (``L`` is exact for quadratics), the
+analytic decay factor ``1 / (1 + c k^4)`` of a Fourier mode on the lattice, and a run."""
+
+import numpy as np
+import pytest
+
+from helpers import run_job
+from test_projection import _jittered_ops
+from tolerances import (EXACT_REL, HV_LATTICE_RATE_REL, HV_MODE_KEPT_MIN, HV_NOISE_KEPT_MAX,
+                        HV_SECOND_ORDER_NOISE_KEPT_MIN, HV_SELF_ADJOINT_REL)
+
+from taichi_sph2.effects.hyperviscosity import Hyperviscosity, smooth
+
+
+def _laplacian(ops):
+    return Hyperviscosity().laplacian(ops)
+
+
+def _vdot(V, a, b):
+    return float(np.sum(V[:, None] * a * b))
+
+
+def test_smoothing_is_v_self_adjoint_and_never_adds_energy():
+    """On a jittered layout: <S u, w>_V = <u, S w>_V and ||S u||_V <= ||u||_V for random
+    fields; rows outside ``fluid`` (walls) are kept as they were."""
+    ops, V = _jittered_ops(n=16, jitter=0.3)
+    L = _laplacian(ops)
+    rng = np.random.default_rng(7)
+    u, w = rng.standard_normal((2, len(V), 2))
+    c = 1.0 / np.abs(L.diagonal()).mean() ** 2   # c L^T V L ~ V: a strong, well-posed smoothing
+    Su, its, ok = smooth(L, V, u, c)
+    Sw, _, _ = smooth(L, V, w, c)
+    assert ok and its > 1
+    scale = (_vdot(V, u, u) * _vdot(V, w, w)) ** 0.5
+    assert abs(_vdot(V, Su, w) - _vdot(V, u, Sw)) <= HV_SELF_ADJOINT_REL * scale
+    assert _vdot(V, Su, Su) < _vdot(V, u, u)
+    wall = np.zeros(len(V), dtype=bool)
+    wall[:20] = True
+    Sm, _, ok = smooth(L, V, u, c, fluid=~wall)
+    assert ok and np.array_equal(Sm[wall], u[wall]) and not np.allclose(Sm[~wall], u[~wall])
+
+
+def test_linear_fields_pass_unchanged_on_a_disordered_layout():
+    """The SPH(2) Laplacian of a linear field is zero on any layout, so the smoothing keeps it
+    (open domain: the field need not be periodic)."""
+    from taichi_sph2.operators.service import Operators
+    from taichi_sph2.particles.domain import Domain
+
+    n = 14
+    rng = np.random.default_rng(2)
+    g = (np.arange(n) + 0.5) / n
+    x = np.stack(np.meshgrid(g, g, indexing="ij"), -1).reshape(-1, 2)
+    x = x + rng.uniform(-0.3, 0.3, x.shape) / n
+    dom = Domain.from_box(2, None)
+    ops = Operators(2, "wendland_c2", "none", {}, 1.5 / n, 1 / n, dom)
+    V = np.full(len(x), 1 / n**2)
+    ops.update(x, V)
+    L = _laplacian(ops)
+    u = np.stack([0.3 + 2.0 * x[:, 0] - x[:, 1], -1.0 + 0.5 * x[:, 0] + 4.0 * x[:, 1]], 1)
+    Su, _, ok = smooth(L, V, u, 1.0 / np.abs(L.diagonal()).mean() ** 2)
+    assert ok
+    assert np.abs(Su - u).max() <= EXACT_REL * np.abs(u).max() * 1e2   # through one CG solve
+
+
+def test_lattice_mode_decays_at_nu4_k4():
+    """On the periodic lattice ``L^T V L = V grad^4`` to the Laplacian's truncation error: the
+    mode sin(2 pi x) keeps 1 / (1 + c k^4) of itself."""
+    ops, V = _jittered_ops(n=32, jitter=0.0)
+    L = _laplacian(ops)
+    k = 2 * np.pi
+    u = np.sin(k * ops.x[:, 0])[:, None]
+    c = 0.5 / k**4
+    Su, _, ok = smooth(L, V, u, c)
+    kept = float(Su[:, 0] @ u[:, 0] / (u[:, 0] @ u[:, 0]))
+    rate = (1.0 / kept - 1.0) / (c * k**4)
+    assert ok and abs(rate - 1.0) <= HV_LATTICE_RATE_REL
+
+
+def test_particle_noise_is_damped_and_the_flow_kept():
+    """Scale selectivity on a jittered layout: with c |k|^4 = 1e-3 for the smooth mode
+    (k = 2 pi), random particle noise loses half of its V-norm while the mode keeps nearly all
+    of it; a second-order smoothing that damps the mode as much leaves the noise nearly whole."""
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+
+    ops, V = _jittered_ops(n=32, jitter=0.3)
+    L = _laplacian(ops)
+    k = 2 * np.pi
+    x = ops.x
+    mode = np.stack([np.sin(k * x[:, 0]) * np.cos(k * x[:, 1]),
+                     -np.cos(k * x[:, 0]) * np.sin(k * x[:, 1])], 1)
+    noise = np.random.default_rng(4).standard_normal(mode.shape)
+    c = 1e-3 / (2 * k**2) ** 2   # |k|^2 = 2 k^2 for the 2D mode
+
+    def kept(u):
+        Su, _, ok = smooth(L, V, u, c)
+        assert ok
+        return (_vdot(V, Su, Su) / _vdot(V, u, u)) ** 0.5
+
+    assert kept(mode) >= HV_MODE_KEPT_MIN
+    assert kept(noise) <= HV_NOISE_KEPT_MAX
+    A = (sp.identity(len(V)) - 1e-3 / (2 * k**2) * L).tocsc()   # (I - c2 L), c2 |k|^2 = 1e-3
+    second = np.stack([spla.spsolve(A, noise[:, a]) for a in range(2)], 1)
+    assert (_vdot(V, second, second) / _vdot(V, noise, noise)) ** 0.5 >= HV_SECOND_ORDER_NOISE_KEPT_MIN
+
+
+@pytest.mark.slow
+def test_hyperviscosity_run_is_ok_and_dissipative(tmp_path):
+    """The tiny Taylor-Green run with hyperviscosity, the deformation support and the
+    orthogonal projection ends ok; every solve converged, no step of the smoothing added
+    energy and the kinetic energy never rose between metrics rows."""
+    import json
+
+    import pandas as pd
+
+    out = tmp_path / "run"
+    res, _ = run_job(out, ["debug=tiny", "hyperviscosity=sph2", "support=deformation",
+                           "projection=orthogonal"])
+    assert res["status"] == "ok"
+    names = [e["name"] for e in json.loads((out / "pipeline.json").read_text())["pipeline"]]
+    assert names[names.index("viscosity") + 1] == "hyperviscosity"
+    m = pd.read_csv(out / "metrics.csv")
+    assert m.hv_converged.all() and (m.hv_energy_ratio <= 1.0).all()
+    assert (np.diff(m.ke) <= 1e-12).all()
