@@ -1,4 +1,4 @@
-"""The hyperviscosity effect (docs/isph.md §5): ``(V + c L^T V L) u** = V u*`` with ``L`` the
+"""The hyperviscosity effect (docs/isph.md §3.1): ``(V + c L^T V L) u** = V u*`` with ``L`` the
 SPH(2) Laplacian. Oracles: the V-adjoint symmetry and the energy inequality of the symmetric
 form on a disordered layout, exactness for linear fields (``L`` is exact for quadratics), the
 analytic decay factor ``1 / (1 + c k^4)`` of a Fourier mode on the lattice, and a run."""
@@ -103,7 +103,8 @@ def test_particle_noise_is_damped_and_the_flow_kept():
     assert kept(noise) <= HV_NOISE_KEPT_MAX
     A = (sp.identity(len(V)) - 1e-3 / (2 * k**2) * L).tocsc()   # (I - c2 L), c2 |k|^2 = 1e-3
     second = np.stack([spla.spsolve(A, noise[:, a]) for a in range(2)], 1)
-    assert (_vdot(V, second, second) / _vdot(V, noise, noise)) ** 0.5 >= HV_SECOND_ORDER_NOISE_KEPT_MIN
+    kept2 = (_vdot(V, second, second) / _vdot(V, noise, noise)) ** 0.5
+    assert kept2 >= HV_SECOND_ORDER_NOISE_KEPT_MIN
 
 
 @pytest.mark.slow

@@ -107,7 +107,7 @@ ORTHOGONAL_CG_DIRECT_REL = 1e-6
 ORTHOGONAL_SOLENOIDAL_MOVE_MAX = 0.05
 ORTHOGONAL_GRADIENT_KEPT_MAX = 0.5
 
-#: Hyperviscosity (docs/isph.md §5). <S u, w>_V = <u, S w>_V through two CG solves to rtol 1e-10
+#: Hyperviscosity (docs/isph.md §3.1). <S u, w>_V = <u, S w>_V through two CG solves to rtol 1e-10
 #: of a system with kappa ~ 1e2 (c L^T V L ~ V): off by <= 1e-8 of the norms; a non-symmetric
 #: form (L L, or L^T L without V) is off by 1e-2 or more on the jittered layout.
 HV_SELF_ADJOINT_REL = 1e-8

@@ -170,7 +170,7 @@ HYPERVISCOSITIES = ("none", "sph2")
 
 
 def _hyperviscosity(cfg: DictConfig, effects: dict) -> None:
-    """``hyperviscosity=sph2`` puts the ``hyperviscosity`` effect (docs/isph.md §5) right
+    """``hyperviscosity=sph2`` puts the ``hyperviscosity`` effect (docs/isph.md §3.1) right
     after the scene's viscous predictor, whose ``u*`` it smooths before the projection."""
     hv = cfg.hyperviscosity
     if hv.name not in HYPERVISCOSITIES:

@@ -97,7 +97,7 @@ class ProjectionConf:
 @dataclass
 class HyperviscosityConf:
     """``hyperviscosity=``: numerical fourth-order dissipation of the predictor (effect
-    ``hyperviscosity``, docs/isph.md §5)."""
+    ``hyperviscosity``, docs/isph.md §3.1)."""
 
     name: str = "none"  # none | sph2: (V + dt nu4 L^T V L) u** = V u*, L the SPH(2) Laplacian
     nu4: float = 0.0  # [m^4/s] its coefficient (sph2 only)

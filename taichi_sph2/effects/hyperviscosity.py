@@ -1,4 +1,4 @@
-"""``hyperviscosity``: a fourth-order numerical dissipation of the predictor (docs/isph.md §5),
+"""``hyperviscosity``: a fourth-order numerical dissipation of the predictor (docs/isph.md §3.1),
 one implicit Euler step of the gradient flow of ``nu4/2 ||L u||_V^2``:
 
     (V + dt nu4 L^T V L) u** = V u*          (each velocity component; V = diag(V_i))
@@ -23,8 +23,8 @@ projection. Properties, on every layout:
 So it damps what varies on the scale of a few particle spacings much more than the flow:
 for the Taylor-Green mode (``|k|^2 = 2 pi^2``) ``nu4 = 2e-5 m^4/s`` is a decay rate of
 ``nu4 |k|^4 = 0.0078 /s``, 40 % of the physical ``nu |k|^2 = 0.020 /s``, and a plane wave of
-wavelength ``4 dx = 0.2 m`` (``k = 31 /m``) at 19 /s. Hyperviscosity as the stabilizer of meshless
-operators on scattered nodes: Fornberg & Lehto 2011, J. Comput. Phys. 230:2270 (there added
+wavelength ``4 dx = 0.2 m`` (``k = 31 /m``) at 19 /s. Hyperviscosity as the stabilizer of
+meshless operators on scattered nodes: Fornberg & Lehto 2011, J. Comput. Phys. 230:2270 (there added
 explicitly as ``gamma Delta^k``; here in the symmetric, implicit form that keeps it
 dissipative with a non-symmetric ``L``).
 
@@ -74,8 +74,9 @@ class Hyperviscosity(Effect):
                               fluid=state["kind"] == 0, rtol=self.rtol, maxiter=self.maxiter)
         e0 = float((V[:, None] * us * us).sum())
         us[:] = out
+        e1 = float((V[:, None] * us * us).sum())
         ctx.records.update(hv_iterations=its, hv_converged=ok,
-                           hv_energy_ratio=float((V[:, None] * us * us).sum()) / e0 if e0 > 0 else 1.0)
+                           hv_energy_ratio=e1 / e0 if e0 > 0 else 1.0)
 
 
 def smooth(L, V, u, c, fluid=None, rtol=1e-10, maxiter=2000):
