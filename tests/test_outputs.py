@@ -152,6 +152,29 @@ def test_metrics_row_that_fails_is_truncated_away(tmp_path, monkeypatch):
     assert list(pd.read_csv(tmp_path / "metrics.csv")["t"]) == [0.0, 0.2]
 
 
+def test_git_commit_says_when_the_tree_was_edited(tmp_path):
+    """A clean checkout gives its HEAD; an edited tracked file appends -dirty (an untracked one
+    does not); outside a checkout it is unknown."""
+    import subprocess
+
+    def git(*args):
+        subprocess.run(["git", *args], cwd=tmp_path / "repo", check=True, capture_output=True)
+
+    assert writer_mod.git_commit(tmp_path) == "unknown"
+    (tmp_path / "repo").mkdir()
+    git("init", "-q")
+    (tmp_path / "repo" / "a.txt").write_text("1")
+    git("add", "a.txt")
+    git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "a")
+    head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=tmp_path / "repo", capture_output=True,
+                          text=True, check=True).stdout.strip()
+    assert writer_mod.git_commit(tmp_path / "repo") == head
+    (tmp_path / "repo" / "b.txt").write_text("untracked")
+    assert writer_mod.git_commit(tmp_path / "repo") == head
+    (tmp_path / "repo" / "a.txt").write_text("2")
+    assert writer_mod.git_commit(tmp_path / "repo") == head + "-dirty"
+
+
 def test_result_records_the_commit_the_run_started_from(tmp_path, monkeypatch):
     """A commit made while a long run goes on is not its source: result.json keeps the
     commit read when the job started."""

@@ -173,10 +173,20 @@ class RunWriter:
             self._snap = None
 
 
-def git_commit() -> str:
+def git_commit(where=None) -> str:
+    """HEAD of the git checkout holding ``where`` (default: this package), with ``-dirty``
+    appended when a tracked file differs from it (a run from an edited tree is not
+    reproducible from the commit alone); ``unknown`` outside a git checkout."""
     try:
-        here = Path(__file__).resolve().parent
-        return subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True,
-                              text=True, timeout=5).stdout.strip() or "unknown"
+        here = Path(where) if where is not None else Path(__file__).resolve().parent
+
+        def git(*args):
+            return subprocess.run(["git", *args], cwd=here, capture_output=True, text=True,
+                                  timeout=5).stdout.strip()
+
+        head = git("rev-parse", "HEAD")
+        if not head:
+            return "unknown"
+        return head + ("-dirty" if git("status", "--porcelain", "--untracked-files=no") else "")
     except Exception:
         return "unknown"
