@@ -9,6 +9,8 @@
     python scripts/dynamic_support_table.py --figure docs/figures/dynamic_support.png runs/ds05 runs/ex05
     python scripts/dynamic_support_table.py runs/orth05 --times 0.5 1 1.5 2 \
         --ratio-times 0.3 0.5 0.75 1 1.5 2     # the orthogonal projection's grid to t = 2 s
+    python scripts/dynamic_support_table.py runs/hv05a runs/hv05b --times 0.5 1 1.5 2 \
+        --ratio-times 0.3 0.5 0.75 1 1.5 2     # the same with hyperviscosity=sph2
 
 Prints markdown: one row per run (support, projection, dx, regularizer: status, the time
 reached, errors at output times while the run is alive) and, per support, the automatic
@@ -39,8 +41,12 @@ def runs(dirs):
                 reg = f"fixed_lam{cfg['regularizer']['lam']:.0e}".replace("e-0", "e-")
             if reg == "adaptive" and cfg["regularizer"].get("rule") == "paper":
                 reg = "adaptive_paper"
+            proj = cfg.get("projection", {}).get("name", "approximate")
+            hv = cfg.get("hyperviscosity", {})
+            if hv.get("name", "none") != "none":   # docs/isph.md §3.1
+                proj += f" + hyperviscosity {hv['nu4']:g}"
             out.append(dict(support=cfg.get("support", {}).get("name", "fixed"),
-                            projection=cfg.get("projection", {}).get("name", "approximate"),
+                            projection=proj,
                             dx=cfg["scene"]["dx"], regularizer=reg, status=r["status"],
                             t_end=float(m["t"].iloc[-1]), t_fail=r["info"].get("t_fail"),
                             wall=r["wall_s"], m=m))
@@ -118,8 +124,10 @@ def figure(dirs, path, regs=("none", "fixed_lam1e-4", "adaptive")):
     colors = dict(zip(regs, ("C0", "C1", "C2")))
     for r in rs:
         m = r["m"][r["m"]["t"] < (r["t_fail"] or 1e9) - 1e-9]
-        lab = f"{r['support']}/{r['projection'][:5]}, {r['regularizer']}"
-        ls = styles.get(r["support"], "-") if r["projection"] == "approximate" else "-."
+        lab = (f"{r['support']}/{r['projection'][:5]}"
+               f"{'+hv' if 'hyperviscosity' in r['projection'] else ''}, {r['regularizer']}")
+        ls = (styles.get(r["support"], "-") if r["projection"] == "approximate"
+              else ":" if "hyperviscosity" in r["projection"] else "-.")
         for a, col in zip(ax, ("err_u", "err_grad_vx", "err_lap_vx")):
             a.semilogy(m["t"], m[col], ls, color=colors[r["regularizer"]], label=lab)
     for a, t in zip(ax, ("ERR u", r"ERR $\nabla u$", r"ERR $\nabla^2 u$")):
