@@ -44,6 +44,8 @@ template: |
                  Laplacian), exact (K = D G, the step's own divergence of its gradient),
                  orthogonal (the nearest field the SPH(2) divergence calls divergence-free;
                  projection.solver=cg (default) or direct)
+    hyperviscosity  numerical fourth-order dissipation after the viscous predictor: none
+                 (default), sph2 ((V + dt nu4 L^T V L) u** = V u*, hyperviscosity.nu4)
     time         time step: fixed (default, dt = 1e-3 s), cfl
     output       metrics cadence, output times, snapshot formats (npz, vtu, xdmf) and
                  cadence, checkpoints: default
@@ -51,7 +53,7 @@ template: |
     runtime      Taichi backend: cpu (default, f64), cuda
     neighbors    neighbour search: cell_list (default)
     experiment   named studies (sweeps): paper_tgv, paper_tgv_kinematic, dynamic_support,
-                 oracle_kinematic, oracle_holdout, oracle_static, abc_kinematic, abc_dynamic (3D),
+                 dynamic_hyperviscosity, oracle_kinematic, oracle_holdout, oracle_static, abc_kinematic, abc_dynamic (3D),
                  tune_fixed_lambda (Optuna), cavity_ghia (Re 100/1000, two resolutions)
     sweep        ready-made sweeps: lambda, regularizers, resolution
     debug        small fast runs: tiny
