@@ -125,3 +125,19 @@ def test_hyperviscosity_run_is_ok_and_dissipative(tmp_path):
     m = pd.read_csv(out / "metrics.csv")
     assert m.hv_converged.all() and (m.hv_energy_ratio <= 1.0).all()
     assert (np.diff(m.ke) <= 1e-12).all()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scene", ["cavity", "abc_flow"])
+def test_hyperviscosity_runs_with_walls_and_in_3d(tmp_path, scene):
+    """The same effect on the wall scene and in 3D: ok, every solve converged. In 3D (periodic)
+    no step added energy; with walls the kept wall velocities (the moving lid) enter the fluid
+    rows, so the smoothing may pass the lid's energy on, as viscosity does."""
+    import pandas as pd
+
+    res, _ = run_job(tmp_path / "run", ["debug=tiny", f"scene={scene}", "hyperviscosity=sph2"])
+    assert res["status"] == "ok"
+    m = pd.read_csv(tmp_path / "run" / "metrics.csv")
+    assert m.hv_converged.all()
+    if scene == "abc_flow":
+        assert (m.hv_energy_ratio <= 1.0).all()

@@ -9,7 +9,8 @@ stateful regularizer, the substitute linear one's). ``u**`` replaces ``u*`` befo
 projection. Properties, on every layout:
 
 * **dissipative**: ``A = V^-1 L^T V L`` is self-adjoint and positive semi-definite in the
-  V-inner product, so ``||u**||_V <= ||u*||_V`` (the kinetic energy never rises);
+  V-inner product, so ``||u**||_V <= ||u*||_V`` (the kinetic energy never rises) when every
+  row is solved; kept wall rows (a moving lid) may pass their energy on, as viscosity does;
 * **unconditionally stable**: implicit, whatever ``dt nu4`` and the support. The explicit
   ``u* - dt nu4 L L u*`` is neither: it blew up with the stretched ellipses of
   ``support.max_stretch=4`` or ``13`` (t = 0.41 s), and with a per-particle coefficient its
