@@ -318,6 +318,7 @@ def test_hyperviscosity_follows_the_viscous_predictor():
     for bad, key in ((["hyperviscosity=sph2", "hyperviscosity.nu4=0"], "hyperviscosity.nu4"),
                      (["hyperviscosity.nu4=1e-5"], "hyperviscosity.nu4"),
                      (["hyperviscosity.name=explicit"], "hyperviscosity.name"),
+                     (["+scene.effects.hyperviscosity.nu4=1e-5"], "hyperviscosity=sph2"),
                      (["hyperviscosity=sph2", "scene=taylor_green_kinematic"],
                       "viscous predictor")):
         with pytest.raises(ValueError, match=re.escape(key)):

@@ -176,6 +176,10 @@ def _hyperviscosity(cfg: DictConfig, effects: dict) -> None:
     if hv.name not in HYPERVISCOSITIES:
         raise ValueError(f"hyperviscosity.name={hv.name!r} is not one of {list(HYPERVISCOSITIES)}")
     if hv.name == "none":
+        if "hyperviscosity" in effects:  # it would run where the dict puts it, after the step
+            raise ValueError("scene.effects.hyperviscosity: choose it with hyperviscosity=sph2 "
+                             "(hyperviscosity.nu4=...), which places it after the viscous "
+                             "predictor")
         if hv.nu4 != 0.0:
             raise ValueError(f"hyperviscosity.nu4={hv.nu4}: hyperviscosity=none takes no nu4 "
                              "(use hyperviscosity=sph2)")
