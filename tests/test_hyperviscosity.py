@@ -61,7 +61,8 @@ def test_linear_fields_pass_unchanged_on_a_disordered_layout():
     u = np.stack([0.3 + 2.0 * x[:, 0] - x[:, 1], -1.0 + 0.5 * x[:, 0] + 4.0 * x[:, 1]], 1)
     Su, _, ok = smooth(L, V, u, 1.0 / np.abs(L.diagonal()).mean() ** 2)
     assert ok
-    assert np.abs(Su - u).max() <= EXACT_REL * np.abs(u).max() * 1e2   # through one CG solve
+    # L u is round-off (measured 2e-11), so CG from u* stops at once: exact to EXACT_REL
+    assert np.abs(Su - u).max() <= EXACT_REL * np.abs(u).max()
 
 
 def test_lattice_mode_decays_at_nu4_k4():

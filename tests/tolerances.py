@@ -108,8 +108,8 @@ ORTHOGONAL_SOLENOIDAL_MOVE_MAX = 0.05
 ORTHOGONAL_GRADIENT_KEPT_MAX = 0.5
 
 #: Hyperviscosity (docs/isph.md §3.1). <S u, w>_V = <u, S w>_V through two CG solves to rtol 1e-10
-#: of a system with kappa ~ 1e2 (c L^T V L ~ V): off by <= 1e-8 of the norms; a non-symmetric
-#: form (L L, or L^T L without V) is off by 1e-2 or more on the jittered layout.
+#: of a system with kappa ~ 1e2 (c L^T V L ~ V): measured 2e-12 of the norms, bar 1e-8; the
+#: non-symmetric form (I + c L L)^-1 is off by 3.5e-5 on the same jittered layout.
 HV_SELF_ADJOINT_REL = 1e-8
 
 #: Decay rate of sin(2 pi x) on the 32^2 lattice against c k^4: off by the square of the SPH(2)

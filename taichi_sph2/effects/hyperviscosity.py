@@ -39,6 +39,7 @@ import numpy as np
 
 from taichi_sph2.effects import register
 from taichi_sph2.effects.base import Effect
+from taichi_sph2.linalg.cg import jacobi_cg
 
 
 @register
@@ -98,20 +99,12 @@ def smooth(L, V, u, c, fluid=None, rtol=1e-10, maxiter=2000):
         return Vf * x + c * (Lf.T @ (V * (Lf @ x)))
 
     A = spla.LinearOperator((int(fluid.sum()),) * 2, matvec=matvec, dtype=float)
-    M = spla.LinearOperator(A.shape, matvec=lambda r: r / diag, dtype=float)
     its, ok = 0, True
     for k in range(u.shape[1]):
         b = Vf * u[fluid, k]
         if fixed.any():  # the kept rows' values are known: move them to the right-hand side
             b = b - c * (Lf.T @ (V * (L[:, fixed] @ u[fixed, k])))
-        n = [0]
-
-        def count(_):
-            n[0] += 1
-
-        x, info = spla.cg(A, b, x0=u[fluid, k].copy(), rtol=rtol, atol=0.0, maxiter=maxiter,
-                          M=M, callback=count)
+        x, n, conv = jacobi_cg(A, b, diag, x0=u[fluid, k].copy(), rtol=rtol, maxiter=maxiter)
         out[fluid, k] = x
-        its = max(its, n[0])
-        ok = ok and info == 0 and bool(np.isfinite(x).all())
+        its, ok = max(its, n), ok and conv
     return out, its, ok

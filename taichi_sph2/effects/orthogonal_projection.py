@@ -57,6 +57,7 @@ import numpy as np
 from taichi_sph2.effects import register
 from taichi_sph2.effects.base import Effect
 from taichi_sph2.effects.exact_projection import sparse_gradient
+from taichi_sph2.linalg.cg import jacobi_cg
 
 #: the solves of ``(S + eps I) psi = D u*`` (module docstring)
 SOLVERS = ("cg", "direct")
@@ -103,17 +104,8 @@ class OrthogonalProjection(Effect):
 
         if self.solver == "direct":
             return spla.spsolve(Sr.tocsc(), div), 1, True
-        d = Sr.diagonal()
-        M = spla.LinearOperator(Sr.shape, matvec=lambda r: r / d, dtype=float)
         x0 = self._psi if self._psi is not None and len(self._psi) == len(div) else None
-        n = [0]
-
-        def count(_):
-            n[0] += 1
-
-        psi, info = spla.cg(Sr, div, x0=x0, rtol=self.rtol, atol=0.0, maxiter=self.maxiter,
-                            M=M, callback=count)
-        return psi, n[0], info == 0 and bool(np.isfinite(psi).all())
+        return jacobi_cg(Sr, div, Sr.diagonal(), x0=x0, rtol=self.rtol, maxiter=self.maxiter)
 
     def setup(self, state, ctx):
         if (state["kind"] != 0).any():
