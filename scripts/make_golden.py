@@ -83,6 +83,24 @@ def path_of(kind, a, b) -> Path:
     return GOLDEN / (f"{a}__{b}.csv" if kind == "run" else f"api{a}d__{b}.npz")
 
 
+def _differing_columns(m: pd.DataFrame, path: Path) -> str:
+    """The columns whose numbers differ from the golden CSV, with the largest relative
+    difference (a text-only difference, e.g. another pandas' float format, lists none)."""
+    import io
+
+    got, ref = pd.read_csv(io.StringIO(m.to_csv(index=False))), pd.read_csv(path)
+    out = []
+    for c in ref.columns:
+        if c in got and ref[c].dtype.kind in "fi":
+            x, y = got[c].to_numpy(float), ref[c].to_numpy(float)
+            if not np.array_equal(x, y, equal_nan=True):
+                rel = np.abs(x - y) / np.maximum(np.abs(y), 1e-300)
+                out.append(f"{c} ({np.nanmax(rel):.1e})")
+        elif c not in got or got[c].tolist() != ref[c].tolist():
+            out.append(c)
+    return ": " + (", ".join(out) or "text only")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--check", action="store_true")
@@ -98,6 +116,7 @@ def main():
             m = run_metrics(a, b)
             if args.check:
                 same = m.to_csv(index=False) == p.read_text()
+                note = "" if same else _differing_columns(m, p)
             else:
                 m.to_csv(p, index=False)
         else:
@@ -105,11 +124,12 @@ def main():
             if args.check:
                 ref = np.load(p)
                 same = all(np.array_equal(out[k], ref[k], equal_nan=True) for k in FIELDS)
+                note = "" if same else ": " + ", ".join(k for k in FIELDS if not np.array_equal(out[k], ref[k], equal_nan=True))
             else:
                 np.savez_compressed(p, **out)
         if args.check:
             bad += not same
-            print(f"{'identical' if same else 'DIFFERS  '} {p.name}")
+            print(f"{'identical' if same else 'DIFFERS  '} {p.name}{note}")
     if not args.check:
         commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True,
                                 text=True).stdout.strip()

@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from tolerances import GOLDEN_ABS, GOLDEN_REL
+from tolerances import GOLDEN_ABS, GOLDEN_REL, GOLDEN_RESIDUAL_REL
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
 import make_golden as G  # noqa: E402
@@ -34,8 +34,8 @@ def test_numbers_match_the_golden_outputs(tmp_path, kind, a, b):
         assert len(got) == len(ref)
         for c in ref.columns:
             if ref[c].dtype.kind in "fi":
-                np.testing.assert_allclose(got[c], ref[c], rtol=GOLDEN_REL, atol=GOLDEN_ABS,
-                                           err_msg=c)
+                rtol = GOLDEN_RESIDUAL_REL if c.endswith("_residual") else GOLDEN_REL
+                np.testing.assert_allclose(got[c], ref[c], rtol=rtol, atol=GOLDEN_ABS, err_msg=c)
             else:
                 assert got[c].tolist() == ref[c].tolist(), c
     else:

@@ -59,6 +59,12 @@ TINY_RATIO = 1.5
 #: and any real change of numerics is far larger.
 GOLDEN_REL = 1e-12
 GOLDEN_ABS = 1e-14
+#: ... except a solver's own final relative residual (``*_residual``, ~1e-9): it is
+#: ``||b - A p|| / ||b||``, a difference of O(1) terms, so its rounding alone is ~1e-7 relative,
+#: and another NumPy/SciPy build (its SIMD summation order) moves it by up to 8.7e-6 while p, u
+#: and every error still agree to 1e-12 (measured 2026-12-20: numpy 2.4.6, scipy 1.17.1,
+#: pandas 3.1.2 against the outputs of 2026-12-15; a real change of the solve moves it O(1)).
+GOLDEN_RESIDUAL_REL = 1e-4
 
 #: debug=tiny on the 3D ABC flow (dx = 0.25: 8 particles per period, k dx = pi/4, 512
 #: particles): the full inverse's errors at t > 0 are 0.003-0.30 (err_grad_p the largest, then
