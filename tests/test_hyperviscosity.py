@@ -142,3 +142,32 @@ def test_hyperviscosity_runs_with_walls_and_in_3d(tmp_path, scene):
     assert m.hv_converged.all()
     if scene == "abc_flow":
         assert (m.hv_energy_ratio <= 1.0).all()
+
+
+def test_the_ppe_and_the_smoothing_share_one_laplacian_per_layout(tmp_path):
+    """With the approximate projection and the smoothing both on, a step computes the SPH(2)
+    Laplacian's coefficients once (one ``PressureMatrix`` per operator service), not twice;
+    each new layout computes them again."""
+    from unittest import mock
+
+    from taichi_sph2.effects import pressure_projection as pp
+    from taichi_sph2.operators.service import Operators
+
+    matrices, layouts = [], []
+    real_init, real_update = pp.PressureMatrix.__init__, Operators.update
+
+    def init(self, ops):
+        matrices.append(self)
+        real_init(self, ops)
+
+    def update(self, *a, **k):
+        layouts.append(1)
+        return real_update(self, *a, **k)
+
+    with mock.patch.object(pp.PressureMatrix, "__init__", init), \
+         mock.patch.object(Operators, "update", update):
+        res, m = run_job(tmp_path / "run", ["debug=tiny", "hyperviscosity=sph2",
+                                            "scene.t_end=0.01"])
+    assert res["status"] == "ok" and m.hv_converged.all() and m.ppe_converged.all()
+    assert len(layouts) >= 2 and len(matrices) == 1
+    assert matrices[0].n_computed == len(layouts)

@@ -57,16 +57,13 @@ class Hyperviscosity(Effect):
             raise ValueError(f"effects.hyperviscosity: need 0 < rtol < 1 (got {rtol}) and "
                              f"maxiter >= 1 (got {maxiter})")
         self.nu4, self.rtol, self.maxiter = float(nu4), float(rtol), int(maxiter)
-        self._matrix = None
 
     def laplacian(self, ops):
         """The step's SPH(2) Laplacian as a SciPy CSR matrix (rows sum to zero)."""
-        from taichi_sph2.effects.pressure_projection import PressureMatrix
+        from taichi_sph2.effects.pressure_projection import pressure_matrix
         from taichi_sph2.linalg.amg import pressure_csr
 
-        if self._matrix is None or self._matrix.ops is not ops:
-            self._matrix = PressureMatrix(ops)
-        a, diag = self._matrix.coefficients()
+        a, diag = pressure_matrix(ops).coefficients()   # shared with the PPE's, if any
         return pressure_csr(a, diag, ops.nl.nbr, ops.nl.count)
 
     def apply(self, state, ctx):

@@ -99,7 +99,9 @@ def pressure_kernels(engine) -> PressureKernels:
 
 class PressureMatrix:
     """``(a_ij, diag_i)`` of ``<lap p>_i = sum_j a_ij (p_j - p_i)`` for the operator service's
-    current layout, rebuilt when the layout changes (``ops.n_layouts``).
+    current layout, rebuilt when the layout changes (``ops.n_layouts``). One per service
+    (:func:`pressure_matrix`), so that the effects of a step that need the same coefficients
+    (the PPE, the hyperviscosity) compute them once.
 
     ``clip_negative`` drops negative off-diagonal coefficients (an M-matrix again; rows still
     sum to zero), giving up consistency where the SPH(2) stencil lost positivity."""
@@ -107,13 +109,18 @@ class PressureMatrix:
     def __init__(self, ops):
         self.ops = ops
         self.kernels = pressure_kernels(ops.engine)
-        self._key = None
+        self._layout_key = None
+        self._by_options = {}   # (clip_negative, kind) -> (a, diag) of the current layout
         self._a = self._diag = None
+        self.n_computed = 0     # coefficient sets computed (tests count the shared work)
 
     def coefficients(self, clip_negative: bool = False, kind: str = "sph2"):
         ops = self.ops
-        key = (id(ops.layout), ops.n_layouts, clip_negative, kind)
-        if self._key != key:
+        key = (id(ops.layout), ops.n_layouts)
+        if self._layout_key != key:
+            self._layout_key, self._by_options = key, {}
+        opts = (bool(clip_negative), kind)
+        if opts not in self._by_options:
             N = len(ops.x)
             a = np.zeros((N, ops.nl.capacity))
             diag = np.zeros(N)
@@ -122,16 +129,26 @@ class PressureMatrix:
             if clip_negative:
                 a = np.maximum(a, 0.0)
                 diag = -a.sum(axis=1)
-            self._key, self._a, self._diag = key, a, diag
+            self._by_options[opts] = (a, diag)
+            self.n_computed += 1
+        self._a, self._diag = self._by_options[opts]
         return self._a, self._diag
 
     def apply(self, p, pin=-1, a=None):
-        """``sum_j a_ij (p_j - p_i)`` with this layout's coefficients, or with ``a`` (the same
-        neighbour lists, other rows: the walls')."""
+        """``sum_j a_ij (p_j - p_i)`` with the coefficients last asked for, or with ``a`` (the
+        same neighbour lists, other rows: the walls', or another option set's)."""
         out = np.zeros_like(p)
         self.kernels.apply_laplacian(self.ops.geo, self._a if a is None else a,
                                      np.ascontiguousarray(p), int(pin), out)
         return out
+
+
+def pressure_matrix(ops) -> PressureMatrix:
+    """The operator service's one :class:`PressureMatrix` (kept in ``ops.shared``)."""
+    m = ops.shared.get("pressure_matrix")
+    if m is None:
+        m = ops.shared["pressure_matrix"] = PressureMatrix(ops)
+    return m
 
 
 WARM_STARTS = ("extrapolate", "previous", "none")
@@ -181,7 +198,6 @@ class PressureProjection(Effect):
             raise ValueError(f"effects.pressure_projection.warm_start={warm_start!r} is not one of {WARM_STARTS}")
         self.warm_start = warm_start
         self._p_prev = None  # p^{n-1}, for the linear extrapolation of the initial guess
-        self._matrix = None  # the pressure matrix of the current layout (PressureMatrix)
         self._walls = None  # (layout key, a, diag) with the wall rows (scenes with walls only)
 
     def permute(self, perm):
@@ -204,15 +220,13 @@ class PressureProjection(Effect):
         div = np.einsum("ikk->i", out[self.g])  # sum_a [<grad u*_a>(2)]_a
         state["div_u_star"][:] = div
         rhs = self.rho / ctx.dt * div
-        if self._matrix is None or self._matrix.ops is not ops:
-            self._matrix = PressureMatrix(ops)
-        a, diag = self._matrix.coefficients(self.clip_negative, self.laplacian)
+        matrix = pressure_matrix(ops)
+        a, diag = matrix.coefficients(self.clip_negative, self.laplacian)
         fluid = None if np.all(state["kind"] == 0) else state["kind"] == 0
-        lap = self._matrix.apply
         if fluid is not None:  # wall rows: p_w = Shepard average of the fluid p, rhs 0
             a, diag = self._wall_rows(ops, state["kind"], a, diag, fluid)
             rhs[~fluid] = 0.0
-            lap = lambda p, pin=-1: self._matrix.apply(p, pin, a)  # noqa: E731
+        lap = lambda p, pin=-1: matrix.apply(p, pin, a)  # noqa: E731
         ctx.records["ppe_negative_coefficients"] = int(np.count_nonzero(a < 0.0))
         d = diag.copy()
         d[np.abs(d) < 1e-300] = 1.0

@@ -174,6 +174,10 @@ class Operators:
         self.geo = None
         self.nl = None
         self.n_layouts = 0
+        #: data derived from the layouts that several effects of a step use (e.g. the PPE's
+        #: and the hyperviscosity's one ``PressureMatrix``); each entry checks ``n_layouts``
+        #: itself, and it lives as long as this service, i.e. one run
+        self.shared: dict = {}
 
     def allocated_state(self) -> list[str]:
         """Names of the regularizer state arrays this run holds (empty without kalman)."""
