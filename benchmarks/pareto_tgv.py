@@ -8,9 +8,9 @@ by side in one run (issue #17; BENCHMARKS.md §12).
 The matched case of benchmarks/pysph_side_by_side.py (PySPH's unit box with ``--re 2000`` is
 ours at half the time: PySPH t = 0.25 / 0.5 is our t = 0.5 / 1 s). Points: PySPH's ``edac``,
 ``isph`` and ``tvf`` at ``--nx 40`` (N = 1600) and ``--nx 80`` (6400), serial, each with its own
-time step; ours at N = 1600 with the support frames and the orthogonal projection (the only
-variant of the package that reaches 1 s) at three time steps, and the paper's scheme (which
-breaks down at 0.26 s: no point). Error: the PySPH-compatible ``l1`` of the speed
+time step; ours at N = 1600 and 400 with the support frames and the orthogonal projection (the only
+variant of the package that reaches 1 s) at four time steps, without and with the
+hyperviscosity, and the paper's scheme (which breaks down at 0.26 s: no point). Error: the PySPH-compatible ``l1`` of the speed
 (docs/metrics.md §8) at our t = 0.5 s and 1 s; cost: loop wall seconds (PySPH's "Run took",
 ours without the compiling first step) per simulated second of our time. Writes
 ``OUT/pareto.csv`` and ``OUT/pareto.png`` (the analysis package's :func:`analysis.figures.cost.codes_pareto`)
@@ -42,6 +42,15 @@ OURS = {"frames + orthogonal, dt = 1e-3": (1600, []),
         "frames + orthogonal, cfl 0.25, dx = 0.1": (400, ["time=cfl", "scene.dx=0.1"]),
         "frames + orthogonal, cfl 0.5, dx = 0.1": (400, ["time=cfl", "time.c_cfl=0.5",
                                                        "scene.dx=0.1"])}
+#: the same with the fourth-order hyperviscosity (docs/isph.md §3.1), its default nu4
+HV = ["hyperviscosity=sph2"]
+OURS |= {"frames + orthogonal + hyperviscosity, dt = 1e-3": (1600, HV),
+         "frames + orthogonal + hyperviscosity, cfl 0.1": (1600, HV + ["time=cfl", "time.c_cfl=0.1"]),
+         "frames + orthogonal + hyperviscosity, cfl 0.15": (1600, HV + ["time=cfl",
+                                                                        "time.c_cfl=0.15"]),
+         "frames + orthogonal + hyperviscosity, cfl 0.25": (1600, HV + ["time=cfl"]),
+         "frames + orthogonal + hyperviscosity, cfl 0.25, dx = 0.1": (400, HV + ["time=cfl",
+                                                                                 "scene.dx=0.1"])}
 
 
 def pysph(exe, scheme, nx, out: Path) -> dict:
