@@ -9,7 +9,7 @@ The matched case of benchmarks/pysph_side_by_side.py (PySPH's unit box with ``--
 ours at half the time: PySPH t = 0.25 / 0.5 is our t = 0.5 / 1 s). Points: PySPH's ``edac``,
 ``isph`` and ``tvf`` at ``--nx 40`` (N = 1600) and ``--nx 80`` (6400), serial, each with its own
 time step; ours at N = 1600 and 400 with the support frames and the orthogonal projection (the only
-variant of the package that reaches 1 s) at four time steps, without and with the
+variant of the package that reaches 1 s) at several time steps, without and with the
 hyperviscosity, and the paper's scheme (which breaks down at 0.26 s: no point). Error: the PySPH-compatible ``l1`` of the speed
 (docs/metrics.md §8) at our t = 0.5 s and 1 s; cost: loop wall seconds (PySPH's "Run took",
 ours without the compiling first step) per simulated second of our time. Writes
@@ -45,6 +45,10 @@ OURS = {"frames + orthogonal, dt = 1e-3": (1600, []),
 #: the same with the fourth-order hyperviscosity (docs/isph.md §3.1), its default nu4
 HV = ["hyperviscosity=sph2"]
 OURS |= {"frames + orthogonal + hyperviscosity, dt = 1e-3": (1600, HV),
+         "frames + orthogonal + hyperviscosity, cfl 0.05": (1600, HV + ["time=cfl",
+                                                                        "time.c_cfl=0.05"]),
+         "frames + orthogonal + hyperviscosity, cfl 0.07": (1600, HV + ["time=cfl",
+                                                                        "time.c_cfl=0.07"]),
          "frames + orthogonal + hyperviscosity, cfl 0.1": (1600, HV + ["time=cfl", "time.c_cfl=0.1"]),
          "frames + orthogonal + hyperviscosity, cfl 0.15": (1600, HV + ["time=cfl",
                                                                         "time.c_cfl=0.15"]),
@@ -163,12 +167,12 @@ def domination(df: pd.DataFrame, T: float) -> list[str]:
         how = []
         if len(cheaper):
             b = cheaper.sort_values(e).iloc[0]
-            how.append(f"our most accurate cheaper point ({b['variant']}) has {b[e] / r[e]:.2g}x "
+            how.append(f"our most accurate cheaper point ({b['variant']}) has {b[e] / r[e]:.3g}x "
                        "its error")
         if len(better):
             b = better.sort_values(c).iloc[0]
             how.append(f"our cheapest more accurate point ({b['variant']}) costs "
-                       f"{b[c] / r[c]:.2g}x")
+                       f"{b[c] / r[c]:.3g}x")
         lines.append(f"{head} none | {'; '.join(how) or 'no point of ours is cheaper or more accurate'} |")
     return lines
 
