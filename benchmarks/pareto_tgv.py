@@ -8,11 +8,12 @@ by side in one run (issue #17; BENCHMARKS.md §12).
 The matched case of benchmarks/pysph_side_by_side.py (PySPH's unit box with ``--re 2000`` is
 ours at half the time: PySPH t = 0.25 / 0.5 is our t = 0.5 / 1 s). Points: PySPH's ``edac``,
 ``isph`` and ``tvf`` at ``--nx 40`` (N = 1600) and ``--nx 80`` (6400), serial, each with its own
-time step; ours at N = 1600 and 400 with the support frames and the orthogonal projection (the only
-variant of the package that reaches 1 s) at several time steps, without and with the
-hyperviscosity, and the paper's scheme (which breaks down at 0.26 s: no point). Error: the PySPH-compatible ``l1`` of the speed
-(docs/metrics.md §8) at our t = 0.5 s and 1 s; cost: loop wall seconds (PySPH's "Run took",
-ours without the compiling first step) per simulated second of our time. Writes
+time step; ours at N = 1600 and 400 with the support frames and the orthogonal projection
+(the only variant of the package that reaches 1 s) at several time steps, without and with
+the hyperviscosity, and the paper's scheme (which breaks down at 0.26 s: no point). Error:
+the PySPH-compatible ``l1`` of the speed (docs/metrics.md §8) at our t = 0.5 s and 1 s; cost:
+loop wall seconds (PySPH's "Run took", ours without the compiling first step) per simulated
+second of our time. Writes
 ``OUT/pareto.csv`` and ``OUT/pareto.png`` (the analysis package's :func:`analysis.figures.cost.codes_pareto`)
 and prints a markdown table with the load average.
 """

@@ -124,7 +124,8 @@ def main():
             if args.check:
                 ref = np.load(p)
                 same = all(np.array_equal(out[k], ref[k], equal_nan=True) for k in FIELDS)
-                note = "" if same else ": " + ", ".join(k for k in FIELDS if not np.array_equal(out[k], ref[k], equal_nan=True))
+                note = "" if same else ": " + ", ".join(
+                    k for k in FIELDS if not np.array_equal(out[k], ref[k], equal_nan=True))
             else:
                 np.savez_compressed(p, **out)
         if args.check:
