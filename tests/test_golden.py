@@ -41,6 +41,6 @@ def test_numbers_match_the_golden_outputs(tmp_path, kind, a, b):
     else:
         ref = np.load(path)
         got = G.api_outputs(a, b)
-        for k in G.FIELDS:
-            np.testing.assert_allclose(got[k], ref[k], rtol=GOLDEN_REL, atol=GOLDEN_ABS,
-                                       err_msg=k)
+        for k in G.FIELDS:   # atol: the last bits of the field's largest entries (tolerances)
+            atol = max(GOLDEN_ABS, GOLDEN_REL * float(np.nanmax(np.abs(ref[k]), initial=0.0)))
+            np.testing.assert_allclose(got[k], ref[k], rtol=GOLDEN_REL, atol=atol, err_msg=k)

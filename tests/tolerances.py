@@ -59,6 +59,10 @@ TINY_RATIO = 1.5
 #: and any real change of numerics is far larger.
 GOLDEN_REL = 1e-12
 GOLDEN_ABS = 1e-14
+#: An operator output's entry that cancels to far below the field's scale (a Hessian entry of
+#: 2.4e-3 in a field up to 40) carries the rounding of the large terms it came from, so the
+#: API comparison's absolute floor is GOLDEN_REL x the field's largest entry (measured
+#: 2026-12-20 on another machine: 1.4e-14 absolute on that entry, 5.8e-12 relative).
 #: ... except a solver's own final relative residual (``*_residual``, ~1e-9): it is
 #: ``||b - A p|| / ||b||``, a difference of O(1) terms, so its rounding alone is ~1e-7 relative,
 #: and another NumPy/SciPy build (its SIMD summation order) moves it by up to 8.7e-6 while p, u
