@@ -89,9 +89,11 @@ def _differing_columns(m: pd.DataFrame, path: Path) -> str:
     import io
 
     got, ref = pd.read_csv(io.StringIO(m.to_csv(index=False))), pd.read_csv(path)
+    if len(got) != len(ref):
+        return f": {len(got)} rows, the golden file has {len(ref)}"
     out = []
     for c in ref.columns:
-        if c in got and ref[c].dtype.kind in "fi":
+        if c in got and ref[c].dtype.kind in "fi" and got[c].dtype.kind in "fi":
             x, y = got[c].to_numpy(float), ref[c].to_numpy(float)
             if not np.array_equal(x, y, equal_nan=True):
                 rel = np.abs(x - y) / np.maximum(np.abs(y), 1e-300)

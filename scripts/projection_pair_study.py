@@ -130,6 +130,9 @@ def mimetic_pair(x, V, Ds, domain):
     info = {"pairs": E, "lsmr_iterations": int(sol[2]),
             "residual": float(np.linalg.norm(J @ A.ravel() - rhs) / np.linalg.norm(rhs)),
             "correction": float(np.linalg.norm(A - A0) / np.linalg.norm(A0))}
+    if info["residual"] > 1e-8:   # LSMR stalled: the pair misses its conditions
+        print(f"warning: the mimetic pair's conditions are met only to {info['residual']:.1e} "
+              f"(LSMR stop code {sol[1]})", file=sys.stderr)
     D = []
     for a in range(d):
         M = sp.csr_matrix((np.concatenate([A[:, a], -A[:, a]]),
@@ -160,7 +163,8 @@ def measure(ops, V, t, scene, mimetic=False) -> list[dict]:
 
     if not scene.get("name", "").startswith("taylor_green"):
         raise ValueError(f"scene {scene.get('name')!r}: this study needs the Taylor-Green flow")
-    tg = TaylorGreen(U=float(scene.get("U", 1.0)), nu=float(scene.get("nu", 1e-3)))
+    tg = TaylorGreen(U=float(scene["U"]), nu=float(scene["nu"]), k=float(scene["k"]),
+                     rho=float(scene["rho"]))
     x = np.asarray(ops.x)
     p_e, gp_e, u_e = tg.pressure(x, t), tg.grad_p(x, t), tg.velocity(x, t)
 

@@ -144,10 +144,12 @@ def test_hyperviscosity_runs_with_walls_and_in_3d(tmp_path, scene):
         assert (m.hv_energy_ratio <= 1.0).all()
 
 
-def test_the_ppe_and_the_smoothing_share_one_laplacian_per_layout(tmp_path):
+@pytest.mark.parametrize("clip,sets", [(False, 1), (True, 2)])
+def test_the_ppe_and_the_smoothing_share_one_laplacian_per_layout(tmp_path, clip, sets):
     """With the approximate projection and the smoothing both on, a step computes the SPH(2)
     Laplacian's coefficients once (one ``PressureMatrix`` per operator service), not twice;
-    each new layout computes them again."""
+    each new layout computes them again. A PPE with other options (``clip_negative``) gets
+    its own set beside the smoothing's: two per layout, each effect its own."""
     from unittest import mock
 
     from taichi_sph2.effects import pressure_projection as pp
@@ -166,8 +168,12 @@ def test_the_ppe_and_the_smoothing_share_one_laplacian_per_layout(tmp_path):
 
     with mock.patch.object(pp.PressureMatrix, "__init__", init), \
          mock.patch.object(Operators, "update", update):
-        res, m = run_job(tmp_path / "run", ["debug=tiny", "hyperviscosity=sph2",
-                                            "scene.t_end=0.01"])
+        res, m = run_job(tmp_path / "run", [
+            "debug=tiny", "hyperviscosity=sph2", "scene.t_end=0.01",
+            f"+scene.effects.pressure_projection.clip_negative={clip}"])
     assert res["status"] == "ok" and m.hv_converged.all() and m.ppe_converged.all()
     assert len(layouts) >= 2 and len(matrices) == 1
-    assert matrices[0].n_computed == len(layouts)
+    assert matrices[0].n_computed == sets * len(layouts)
+    a_ppe, _ = matrices[0].coefficients(clip_negative=clip)
+    a_hv, _ = matrices[0].coefficients()
+    assert (a_ppe is a_hv) != clip and (a_ppe >= 0).all() if clip else a_ppe is a_hv

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from test_projection import _jittered_ops
-from tolerances import EXACT_REL
+from tolerances import MIMETIC_REL
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
 import projection_pair_study as study  # noqa: E402
@@ -23,15 +23,16 @@ def test_mimetic_pair_is_adjoint_and_exact_for_linear_fields():
     V = V * np.random.default_rng(1).uniform(0.8, 1.2, len(V))   # unequal volumes
     x = np.asarray(ops.x)
     D, info = study.mimetic_pair(x, V, sparse_gradient(ops), ops.domain)
-    assert info["residual"] <= EXACT_REL and info["correction"] > 0
+    assert info["residual"] <= MIMETIC_REL and info["correction"] > 0
     for a, Da in enumerate(D):
         C = Da.tocoo()
-        assert np.abs(np.asarray(Da.sum(axis=1)).ravel()).max() <= EXACT_REL * abs(C.data).max()
+        row_sums = np.asarray(Da.sum(axis=1)).ravel()
+        assert np.abs(row_sums).max() <= MIMETIC_REL * abs(C.data).max()
         r = ops.domain.min_image_np(x[C.col] - x[C.row])
         for b in range(2):
             moment = np.bincount(C.row, C.data * r[:, b], minlength=len(x))
-            assert np.abs(moment - (a == b)).max() <= EXACT_REL
+            assert np.abs(moment - (a == b)).max() <= MIMETIC_REL
     q = np.random.default_rng(0).standard_normal(len(x))
     G_own = np.stack([Da @ q for Da in D], axis=1)
     G_adj = -np.stack([(Da.T @ (V * q)) / V for Da in D], axis=1)
-    assert np.abs(G_adj - G_own).max() <= EXACT_REL * np.abs(G_own).max()
+    assert np.abs(G_adj - G_own).max() <= MIMETIC_REL * np.abs(G_own).max()

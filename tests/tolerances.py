@@ -59,10 +59,12 @@ TINY_RATIO = 1.5
 #: and any real change of numerics is far larger.
 GOLDEN_REL = 1e-12
 GOLDEN_ABS = 1e-14
-#: An operator output's entry that cancels to far below the field's scale (a Hessian entry of
-#: 2.4e-3 in a field up to 40) carries the rounding of the large terms it came from, so the
-#: API comparison's absolute floor is GOLDEN_REL x the field's largest entry (measured
-#: 2026-12-20 on another machine: 1.4e-14 absolute on that entry, 5.8e-12 relative).
+#: An operator output's entry that cancels to far below the field's scale carries the rounding
+#: of the large terms it came from (3D evidence_pooled, the Hessian: an entry of 2.4e-3 in a
+#: field up to 81 differed by 1.4e-14 absolute, 5.8e-12 relative, on 2026-12-20's machine).
+#: So the API comparison's absolute floor is GOLDEN_REL x the field's largest entry (8e-11
+#: for that field): a normwise bound, looser than that entry's last bits, still 1e9 below a
+#: real change of the operators (>= 1e-2 of the field).
 #: ... except a solver's own final relative residual (``*_residual``, ~1e-9): it is
 #: ``||b - A p|| / ||b||``, a difference of O(1) terms, so its rounding alone is ~1e-7 relative,
 #: and another NumPy/SciPy build (its SIMD summation order) moves it by up to 8.7e-6 while p, u
@@ -134,3 +136,9 @@ HV_LATTICE_RATE_REL = 3e-2
 HV_MODE_KEPT_MIN = 0.998
 HV_NOISE_KEPT_MAX = 0.6
 HV_SECOND_ORDER_NOISE_KEPT_MIN = 0.9
+
+#: The mimetic pair of scripts/projection_pair_study.py: LSMR stopped at atol = btol = 1e-14 on
+#: its least-squares conditions; on the 16 x 16 jittered periodic layout the relative residual
+#: is 1.4e-12 and the linear moments are exact to 3.5e-12. 1e-10 (as EXACT_REL) leaves round-off
+#: room; a pair that misses its conditions (no correction) is off by 0.1-0.4.
+MIMETIC_REL = 1e-10

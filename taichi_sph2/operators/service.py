@@ -136,8 +136,9 @@ class Operators:
     it unless the options set it. The pressure solve needs a solve operator linear in y
     (:meth:`linear_solve_operator`): other policies are replaced there by ``ppe_regularizer``
     (name, options); default the paper's memoryless rule (``adaptive``, ``rule=paper``),
-    docs/regularizers.md §1.4. Effects keep their own layout-dependent data (the pressure
-    matrix) keyed by ``n_layouts``, the count of layouts built.
+    docs/regularizers.md §1.4. Layout-dependent data that effects derive (the pressure
+    matrix) is keyed by ``n_layouts``, the count of layouts built; what several effects share
+    lives in ``shared``.
     ``regularizer`` may also be a built :class:`~taichi_sph2.regularizers.base.Regularizer`.
     ``support``: a support policy (:mod:`taichi_sph2.support`); a framed one chooses every
     particle's frame ``B_i`` at each :meth:`update` (docs/operators.md §9), None the fixed
