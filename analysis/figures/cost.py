@@ -51,11 +51,14 @@ def accuracy_vs_cost(points, error: str, cost: str = "wall_per_step_s"):
 def codes_pareto(df, errors: list[str], titles: list[str], cost: str = "cost_s_per_s",
                  codes=None, ylabel: str | None = None):
     """One panel per error column: every row of ``df`` (``code``, ``variant``, ``cost`` and
-    the error columns) a point, marker by code, annotated with its variant, and the Pareto
-    front over all codes dashed (benchmarks/pareto_tgv.py). Returns the figure and the front
-    mask of each panel (aligned with ``df``)."""
+    the error columns) a point, marker by code, numbered, with the key of numbers to code and
+    variant beside the panels, and the Pareto front over all codes dashed
+    (benchmarks/pareto_tgv.py). Returns the figure and the front mask of each panel (aligned
+    with ``df``)."""
     codes = list(dict.fromkeys(df["code"])) if codes is None else codes
-    fig, axes = plt.subplots(1, len(errors), figsize=(5 * len(errors), 4.2), squeeze=False)
+    fig, axes = plt.subplots(1, len(errors), figsize=(4.6 * len(errors) + 3.6, 4.4),
+                             squeeze=False)
+    number = {i: k + 1 for k, i in enumerate(df.index)}
     fronts = []
     for ax, err, title in zip(axes[0], errors, titles):
         e = df[err]
@@ -64,8 +67,9 @@ def codes_pareto(df, errors: list[str], titles: list[str], cost: str = "cost_s_p
         for code, mk in zip(codes, "os^vD"):
             sel = df["code"] == code
             ax.scatter(df.loc[sel, cost], e[sel], marker=mk, label=code)
-            for _, r in df[sel & np.isfinite(e)].iterrows():
-                ax.annotate(r["variant"], (r[cost], r[err]), fontsize=6)
+            for i, r in df[sel & np.isfinite(e)].iterrows():
+                ax.annotate(str(number[i]), (r[cost], r[err]), fontsize=7,
+                            xytext=(3, 2), textcoords="offset points")
         f = df[front].sort_values(cost)
         ax.plot(f[cost], f[err], "k--", lw=0.8, label="Pareto front")
         ax.set(xscale="log", yscale="log", xlabel="loop wall s per simulated s",
@@ -73,7 +77,9 @@ def codes_pareto(df, errors: list[str], titles: list[str], cost: str = "cost_s_p
                title=title)
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=7)
-    fig.tight_layout()
+    key = "\n".join(f"{number[i]:>2}  {r['code']}: {r['variant']}" for i, r in df.iterrows())
+    fig.tight_layout(rect=(0, 0, 1 - 3.6 / fig.get_figwidth(), 1))
+    fig.text(1 - 3.5 / fig.get_figwidth(), 0.5, key, fontsize=6, va="center", family="monospace")
     return fig, fronts
 
 
