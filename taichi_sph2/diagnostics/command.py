@@ -23,7 +23,7 @@ def diagnose(ops, t: float, norm: bool = True) -> dict:
     """One row of diagnostics for the operator service's current layout."""
     from taichi_sph2.diagnostics.projection import (dense_gradient, dense_poisson,
                                                     directional_coverage, projection_spectrum)
-    from taichi_sph2.effects.pressure_projection import PressureMatrix
+    from taichi_sph2.operators.laplacian_matrix import PressureMatrix
 
     N = len(ops.x)
     if N > MAX_N:

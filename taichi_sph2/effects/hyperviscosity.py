@@ -60,7 +60,7 @@ class Hyperviscosity(Effect):
 
     def laplacian(self, ops):
         """The step's SPH(2) Laplacian as a SciPy CSR matrix (rows sum to zero)."""
-        from taichi_sph2.effects.pressure_projection import pressure_matrix
+        from taichi_sph2.operators.laplacian_matrix import pressure_matrix
         from taichi_sph2.linalg.amg import pressure_csr
 
         a, diag = pressure_matrix(ops).coefficients()   # shared with the PPE's, if any
