@@ -72,19 +72,9 @@ def layouts_of_run(overrides: list[str], times: list[float]):
 
 def load_layout(path):
     """``(ops, V, t, scene)`` of a checkpoint: its run rebuilt at the saved step."""
-    from omegaconf import OmegaConf
+    from taichi_sph2.diagnostics.command import rebuild_at_checkpoint
 
-    from taichi_sph2 import runtime
-    from taichi_sph2.config.build import build_spec
-    from taichi_sph2.io import checkpoint
-    from taichi_sph2.scenes import runner
-
-    saved, meta = checkpoint.load(path)
-    spec, rt = build_spec(OmegaConf.create(meta["config"]))
-    runtime.init(rt)
-    dt = float(meta["dt"])
-    sc, state, pipeline, ctx = runner.build(spec, (dt, int(round(spec.scene_params["t_end"] / dt))))
-    checkpoint.restore(saved, state, pipeline, ctx)
+    state, ctx, meta = rebuild_at_checkpoint(path)
     if ctx.ops is None or ctx.ops.layout is None:
         raise ValueError(f"{path}: the run has no operator layout")
     return ctx.ops, np.asarray(state["V"]).copy(), float(meta["t"]), meta["config"]["scene"]

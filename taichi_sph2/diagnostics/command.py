@@ -46,6 +46,15 @@ def diagnose(ops, t: float, norm: bool = True) -> dict:
 
 
 def from_checkpoint(path) -> dict:
+    state, ctx, meta = rebuild_at_checkpoint(path)
+    if ctx.ops is None or ctx.ops.layout is None:
+        raise ValueError(f"{path}: the run has no operator layout to diagnose")
+    return diagnose(ctx.ops, float(meta["t"]))
+
+
+def rebuild_at_checkpoint(path):
+    """``(state, ctx, meta)`` of a checkpoint's run, rebuilt from its saved config and put
+    back at the saved step (its particles, frames and regularizer state)."""
     from omegaconf import OmegaConf
 
     from taichi_sph2 import runtime
@@ -59,9 +68,7 @@ def from_checkpoint(path) -> dict:
     dt = float(meta["dt"])
     sc, state, pipeline, ctx = runner.build(spec, (dt, int(round(spec.scene_params["t_end"] / dt))))
     checkpoint.restore(saved, state, pipeline, ctx)
-    if ctx.ops is None or ctx.ops.layout is None:
-        raise ValueError(f"{path}: the run has no operator layout to diagnose")
-    return diagnose(ctx.ops, float(meta["t"]))
+    return state, ctx, meta
 
 
 def from_run(overrides: list[str], times: list[float]) -> list[dict]:
