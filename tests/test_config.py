@@ -228,6 +228,7 @@ def test_two_job_multirun_through_launcher(tmp_path, launcher):
     ("kernel=gauss", "kernel"),
     ("runtime.arch=tpu", "runtime.arch"),
     ("projection.solver=direct", "projection.solver"),  # the approximate PPE takes no solver
+    ("projection.shift=0.03", "projection.shift"),      # ... and no shift
 ])
 def test_bad_override_names_the_key_and_writes_nothing(tmp_path, override, key):
     args = [override, f"hydra.run.dir={tmp_path}/run"]
@@ -299,6 +300,10 @@ def test_orthogonal_projection_takes_the_group_and_the_effect_options():
     assert "pressure_projection" not in names and "pressure_correction" not in names
     assert names.index("orthogonal_projection") < names.index("position_update")
     assert spec.effects["orthogonal_projection"] == {"rho": 1.0, "solver": "direct", "shift": 0.03}
+    spec, _ = build_spec(compose_cfg(["projection=orthogonal", "projection.shift=0.03"]))
+    assert spec.effects["orthogonal_projection"] == {"rho": 1.0, "solver": "cg", "shift": 0.03}
+    with pytest.raises(ValueError, match="projection.shift"):
+        build_spec(compose_cfg(["projection=orthogonal", "projection.shift=1.5"]))
 
 
 def test_hyperviscosity_follows_the_viscous_predictor():

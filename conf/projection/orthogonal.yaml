@@ -6,3 +6,4 @@ defaults:
 # (docs/isph.md §4.7).
 name: orthogonal
 solver: cg   # cg: Jacobi-preconditioned conjugate gradients (SciPy); direct: sparse LU
+shift: 1.0e-3  # [-] eps = shift * mean(diag S): leaves S's near-null modes out (docs/isph.md §4.7)

@@ -144,11 +144,15 @@ def _projection(cfg: DictConfig, effects: dict) -> None:
     from taichi_sph2.effects.orthogonal_projection import SOLVERS
 
     name, solver = cfg.projection.name, cfg.projection.get("solver")
+    shift = cfg.projection.get("shift")
     if name not in PROJECTIONS:
         raise ValueError(f"projection.name={name!r} is not one of {list(PROJECTIONS)}")
     if solver is not None and (name != "orthogonal" or solver not in SOLVERS):
         raise ValueError(f"projection.solver={solver!r}: only projection=orthogonal takes a "
                          f"solver, one of {list(SOLVERS)}")
+    if shift is not None and (name != "orthogonal" or not 0.0 <= float(shift) < 1.0):
+        raise ValueError(f"projection.shift={shift!r}: only projection=orthogonal takes a shift "
+                         "(of its divergence constraint, docs/isph.md §4.7), in [0, 1)")
     if name == "approximate":
         return
     if "pressure_projection" not in effects:
@@ -158,6 +162,7 @@ def _projection(cfg: DictConfig, effects: dict) -> None:
     # the effect's own options a user set (``+scene.effects.orthogonal_projection.shift=..``)
     # go on top of what the projection group gives, in the place of the PPE
     kw = ({"rho": params.get("rho", 1.0)} | ({"solver": solver} if solver else {})
+          | ({"shift": float(shift)} if shift is not None else {})
           | dict(effects.get(new) or {}))
     items = [(new, kw) if e == "pressure_projection"
              else (e, p) for e, p in effects.items()

@@ -92,6 +92,7 @@ class ProjectionConf:
     # approximate: the SPH(2) Laplacian; exact: K = D G; orthogonal: min-norm onto ker D
     name: str = "approximate"
     solver: Optional[str] = None  # orthogonal only: cg (its default) or direct (sparse LU)
+    shift: Optional[float] = None  # orthogonal only: eps / mean(diag S) in [0, 1) (default 1e-3)
 
 
 @dataclass
