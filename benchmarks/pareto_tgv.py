@@ -45,18 +45,12 @@ OURS = {"frames + orthogonal, dt = 1e-3": (1600, []),
                                                        "scene.dx=0.1"])}
 #: the same with the fourth-order hyperviscosity (docs/isph.md §3.1), its default nu4
 HV = ["hyperviscosity=sph2"]
-OURS |= {"frames + orthogonal + hyperviscosity, dt = 1e-3": (1600, HV),
-         "frames + orthogonal + hyperviscosity, cfl 0.05": (1600, HV + ["time=cfl",
-                                                                        "time.c_cfl=0.05"]),
-         "frames + orthogonal + hyperviscosity, cfl 0.07": (1600, HV + ["time=cfl",
-                                                                        "time.c_cfl=0.07"]),
-         "frames + orthogonal + hyperviscosity, cfl 0.1": (1600, HV + ["time=cfl",
-                                                                       "time.c_cfl=0.1"]),
-         "frames + orthogonal + hyperviscosity, cfl 0.15": (1600, HV + ["time=cfl",
-                                                                        "time.c_cfl=0.15"]),
-         "frames + orthogonal + hyperviscosity, cfl 0.25": (1600, HV + ["time=cfl"]),
-         "frames + orthogonal + hyperviscosity, cfl 0.25, dx = 0.1": (400, HV + ["time=cfl",
-                                                                                 "scene.dx=0.1"])}
+OURS |= {"frames + orthogonal + hyperviscosity, dt = 1e-3": (1600, HV)}
+OURS |= {f"frames + orthogonal + hyperviscosity, cfl {c:g}": (1600, HV + ["time=cfl",
+                                                                     f"time.c_cfl={c:g}"])
+         for c in (0.05, 0.07, 0.1, 0.15, 0.25)}
+OURS |= {"frames + orthogonal + hyperviscosity, cfl 0.25, dx = 0.1": (400, HV + [
+    "time=cfl", "scene.dx=0.1"])}
 
 
 def pysph(exe, scheme, nx, out: Path) -> dict:

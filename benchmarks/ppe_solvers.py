@@ -62,7 +62,7 @@ def measure(N, args):
     real = pp.bicgstab
 
     def system():
-        a, diag = pp.pressure_matrix(ctx.ops).coefficients(eff.clip_negative, eff.laplacian)
+        a, diag = ctx.ops.pressure_matrix().coefficients(eff.clip_negative, eff.laplacian)
         V = state["V"]
         w = V / V.sum() * float(np.mean(np.abs(diag)))
         return a, diag, ctx.ops.nl.nbr, ctx.ops.nl.count, w

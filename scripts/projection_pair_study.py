@@ -42,42 +42,21 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 
 def layouts_of_run(overrides: list[str], times: list[float]):
-    """``(ops, V, t, scene)`` at each of ``times`` of the composed config, run in-process (the
-    layout a step used is the operator service's current one after the step)."""
-    from hydra import compose, initialize_config_dir
+    """``(ops, V, t, exact)`` at each of ``times`` of the composed config, run in-process."""
+    from taichi_sph2.diagnostics.command import run_to
 
-    from taichi_sph2 import runtime
-    from taichi_sph2.__main__ import _config_dir
-    from taichi_sph2.config.build import build_spec
-    from taichi_sph2.config.schema import register
-    from taichi_sph2.scenes import runner
-
-    register()
-    with initialize_config_dir(config_dir=str(_config_dir()), version_base=None):
-        cfg = compose("config", overrides=[*overrides, f"scene.t_end={max(times)}"])
-    spec, rt = build_spec(cfg)
-    runtime.init(rt)
-    sc, state, pipeline, ctx = runner.build(spec)
-    steps = sorted({int(round(t / ctx.dt)) for t in times})
-    scene = dict(cfg.scene)
-    for step in range(steps[-1] + 1):
-        ctx.t, ctx.step = step * ctx.dt, step
-        ctx.is_sample_step, ctx.records, ctx.step_perm = False, {}, None
-        pipeline.run(state, ctx)
-        if step in steps:
-            yield ctx.ops, np.asarray(state["V"]).copy(), step * ctx.dt, scene
-        if not np.all(np.isfinite(state["u"])):
-            raise RuntimeError(f"the run is not finite at t = {step * ctx.dt:g}")
+    for sc, state, ctx, t in run_to([*overrides, f"scene.t_end={max(times)}"], times):
+        yield ctx.ops, np.asarray(state["V"]).copy(), t, sc.exact
 
 
 def load_layout(path):
-    """``(ops, V, t, scene)`` of a checkpoint: its run rebuilt at the saved step."""
+    """``(ops, V, t, exact)`` of a checkpoint: its run rebuilt at the saved step."""
     from taichi_sph2.diagnostics.command import rebuild_at_checkpoint
 
-    state, ctx, meta = rebuild_at_checkpoint(path)
+    sc, state, ctx, meta = rebuild_at_checkpoint(path)
     if ctx.ops is None or ctx.ops.layout is None:
         raise ValueError(f"{path}: the run has no operator layout")
-    return ctx.ops, np.asarray(state["V"]).copy(), float(meta["t"]), meta["config"]["scene"]
+    return ctx.ops, np.asarray(state["V"]).copy(), float(meta["t"]), sc.exact
 
 
 def mimetic_pair(x, V, Ds, domain):
@@ -133,30 +112,27 @@ def mimetic_pair(x, V, Ds, domain):
 
 
 def orthogonal_projection(Ds, V, u, shift=1e-3, rtol=1e-12):
-    """``P u`` of docs/isph.md §4.7 for the pair ``Ds`` (its shift; a tighter tolerance)."""
-    import scipy.sparse as sp
-
+    """``P u`` of the package's effect (docs/isph.md §4.7) for the pair ``Ds``: its shift, a
+    tighter CG tolerance."""
+    from taichi_sph2.effects.orthogonal_projection import project
     from taichi_sph2.linalg.cg import jacobi_cg
 
-    div = sum(Da @ u[:, a] for a, Da in enumerate(Ds))
-    S = sum(Da @ sp.diags(1.0 / V) @ Da.T for Da in Ds)
-    Sr = (S + shift * float(S.diagonal().mean()) * sp.identity(S.shape[0])).tocsr()
-    psi, _, ok = jacobi_cg(Sr, div, Sr.diagonal(), rtol=rtol, maxiter=20000)
-    if not ok:
+    P_u, _, _, _, info = project(Ds, V, u, shift, lambda Sr, b: jacobi_cg(
+        Sr, b, Sr.diagonal(), rtol=rtol, maxiter=20000))
+    if not info["ppe_converged"]:
         raise RuntimeError("the projection's CG did not converge")
-    return u - np.stack([(Da.T @ psi) / V for Da in Ds], axis=1)
+    return P_u
 
 
-def measure(ops, V, t, scene, mimetic=False) -> list[dict]:
-    from taichi_sph2.analytic.taylor_green import TaylorGreen
+def measure(ops, V, t, exact, mimetic=False) -> list[dict]:
+    """The module docstring's rows for one layout; ``exact`` the scene's exact solution, which
+    must have a pressure (the Taylor-Green flow)."""
     from taichi_sph2.effects.exact_projection import sparse_gradient
 
-    if not scene.get("name", "").startswith("taylor_green"):
-        raise ValueError(f"scene {scene.get('name')!r}: this study needs the Taylor-Green flow")
-    tg = TaylorGreen(U=float(scene["U"]), nu=float(scene["nu"]), k=float(scene["k"]),
-                     rho=float(scene["rho"]))
+    if not hasattr(exact, "pressure"):
+        raise ValueError(f"{type(exact).__name__}: this study needs an exact pressure")
     x = np.asarray(ops.x)
-    p_e, gp_e, u_e = tg.pressure(x, t), tg.grad_p(x, t), tg.velocity(x, t)
+    p_e, gp_e, u_e = exact.pressure(x, t), exact.grad_p(x, t), exact.velocity(x, t)
 
     def norm(f):
         return float(np.sqrt((V[:, None] * f * f).sum()))
@@ -191,8 +167,8 @@ def main(argv=None) -> int:
     layouts = (layouts_of_run(a.run.split(), a.times) if a.run
                else (load_layout(p) for p in a.checkpoints))
     rows = []
-    for ops, V, t, scene in layouts:
-        for r in measure(ops, V, t, scene, a.mimetic):
+    for ops, V, t, exact in layouts:
+        for r in measure(ops, V, t, exact, a.mimetic):
             rows.append(r)
             print(f"t={r['t']:.3f} {r['pair']:8s} grad {r['grad_err']:.3g}  "
                   f"adjoint grad {r['adjoint_grad_err']:.3g}  offset {r['offset']:.3g}", flush=True)

@@ -152,7 +152,7 @@ def test_the_ppe_and_the_smoothing_share_one_laplacian_per_layout(tmp_path, clip
     its own set beside the smoothing's: two per layout, each effect its own."""
     from unittest import mock
 
-    from taichi_sph2.effects import pressure_projection as pp
+    from taichi_sph2.operators import laplacian_matrix as pp
     from taichi_sph2.operators.service import Operators
 
     matrices, layouts = [], []
@@ -176,4 +176,5 @@ def test_the_ppe_and_the_smoothing_share_one_laplacian_per_layout(tmp_path, clip
     assert matrices[0].n_computed == sets * len(layouts)
     a_ppe, _ = matrices[0].coefficients(clip_negative=clip)
     a_hv, _ = matrices[0].coefficients()
-    assert (a_ppe is a_hv) != clip and (a_ppe >= 0).all() if clip else a_ppe is a_hv
+    assert (a_ppe is not a_hv) == clip   # a set of its own only for other options
+    assert (a_ppe >= 0).all() or not clip

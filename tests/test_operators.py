@@ -285,7 +285,7 @@ def test_3d_ppe_matrix_is_the_operators_laplacian_and_shifting_is_bounded():
     """Through Operators(3, ...) and the effects' kernels: the matrix-free PPE row sum_j a_ij (p_j - p_i) equals the
     SPH(2) Laplacian c . R y of the same field for a linear regularizer (docs/isph.md §4.2),
     its rows sum to zero, and the shifting displacement respects its cap (docs/isph.md §7)."""
-    from taichi_sph2.effects.pressure_projection import PressureMatrix
+    from taichi_sph2.operators.laplacian_matrix import PressureMatrix
     from taichi_sph2.effects.shifting import displacement
     from taichi_sph2.operators.service import Operators
 

@@ -13,7 +13,7 @@ RTOL = 1e-8  # the projection's default tolerance (conf/scene/taylor_green.yaml)
 
 
 def _system(jitter, seed=0):
-    from taichi_sph2.effects.pressure_projection import PressureMatrix
+    from taichi_sph2.operators.laplacian_matrix import PressureMatrix
 
     ops, V = _jittered_ops(n=16, jitter=jitter, seed=seed)
     pm = PressureMatrix(ops)

@@ -158,7 +158,7 @@ def test_projection_spectrum_on_known_operators():
 def test_approximate_projection_is_not_expansive_on_the_lattice():
     """On the periodic lattice mu lies in [0, 1) (docs/diagnostics.md): rho(P) = 1, ||P|| = 1."""
     from taichi_sph2.diagnostics.projection import dense_gradient, dense_poisson
-    from taichi_sph2.effects.pressure_projection import PressureMatrix
+    from taichi_sph2.operators.laplacian_matrix import PressureMatrix
 
     ops, _ = _jittered_ops(jitter=0.0)
     s = projection_spectrum(dense_gradient(ops), dense_poisson(PressureMatrix(ops)))

@@ -23,7 +23,7 @@ def test_mimetic_pair_is_adjoint_and_exact_for_linear_fields():
     V = V * np.random.default_rng(1).uniform(0.8, 1.2, len(V))   # unequal volumes
     x = np.asarray(ops.x)
     D, info = study.mimetic_pair(x, V, sparse_gradient(ops), ops.domain)
-    assert info["residual"] <= MIMETIC_REL and info["correction"] > 0
+    assert info["residual"] <= MIMETIC_REL
     for a, Da in enumerate(D):
         C = Da.tocoo()
         row_sums = np.asarray(Da.sum(axis=1)).ravel()

@@ -125,7 +125,7 @@ def test_kinematic_scene_neither_allocates_nor_compiles_pressure(tmp_path):
 import json, sys
 sys.path.insert(0, {str(__import__('pathlib').Path(__file__).parent)!r})
 from helpers import run_job
-from taichi_sph2.effects.pressure_projection import PressureKernels
+from taichi_sph2.operators.laplacian_matrix import PressureKernels
 from taichi_sph2.effects.shifting import ShiftingKernel
 from taichi_sph2.operators.sph2 import SPH2Engine
 result, m = run_job({str(tmp_path)!r}, ["scene=taylor_green_kinematic", "debug=tiny"])

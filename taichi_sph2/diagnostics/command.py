@@ -23,12 +23,11 @@ def diagnose(ops, t: float, norm: bool = True) -> dict:
     """One row of diagnostics for the operator service's current layout."""
     from taichi_sph2.diagnostics.projection import (dense_gradient, dense_poisson,
                                                     directional_coverage, projection_spectrum)
-    from taichi_sph2.operators.laplacian_matrix import PressureMatrix
 
     N = len(ops.x)
     if N > MAX_N:
         raise ValueError(f"{N} particles: the dense diagnostics are meant for N <= {MAX_N}")
-    s = projection_spectrum(dense_gradient(ops), dense_poisson(PressureMatrix(ops)), norm=norm)
+    s = projection_spectrum(dense_gradient(ops), dense_poisson(ops.pressure_matrix()), norm=norm)
     k = ops.layout["cond"]
     cov = directional_coverage(ops)
     row = {"t": t, "n": N, "rho_P": s["rho_P"], "norm_P": s.get("norm_P", np.nan),
@@ -46,15 +45,15 @@ def diagnose(ops, t: float, norm: bool = True) -> dict:
 
 
 def from_checkpoint(path) -> dict:
-    state, ctx, meta = rebuild_at_checkpoint(path)
+    sc, state, ctx, meta = rebuild_at_checkpoint(path)
     if ctx.ops is None or ctx.ops.layout is None:
         raise ValueError(f"{path}: the run has no operator layout to diagnose")
     return diagnose(ctx.ops, float(meta["t"]))
 
 
 def rebuild_at_checkpoint(path):
-    """``(state, ctx, meta)`` of a checkpoint's run, rebuilt from its saved config and put
-    back at the saved step (its particles, frames and regularizer state)."""
+    """``(scene setup, state, ctx, meta)`` of a checkpoint's run, rebuilt from its saved config
+    and put back at the saved step (its particles, frames and regularizer state)."""
     from omegaconf import OmegaConf
 
     from taichi_sph2 import runtime
@@ -68,11 +67,22 @@ def rebuild_at_checkpoint(path):
     dt = float(meta["dt"])
     sc, state, pipeline, ctx = runner.build(spec, (dt, int(round(spec.scene_params["t_end"] / dt))))
     checkpoint.restore(saved, state, pipeline, ctx)
-    return state, ctx, meta
+    return sc, state, ctx, meta
 
 
 def from_run(overrides: list[str], times: list[float]) -> list[dict]:
     """Run the composed config in-process to each time of ``times`` and diagnose there."""
+    rows = []
+    for _, state, ctx, t in run_to(overrides, times):
+        rows.append(diagnose_layout_of_step(ctx, state, t))
+        print(_line(rows[-1]), flush=True)
+    return rows
+
+
+def run_to(overrides: list[str], times: list[float]):
+    """Yield ``(scene setup, state, ctx, t)`` after the step at each of ``times`` of the composed config,
+    run in-process (its layout effect builds the layout at ``x^n`` first, so the service's
+    current layout is the one that step used); stops early once the velocity is not finite."""
     from hydra import compose, initialize_config_dir
 
     from taichi_sph2 import runtime
@@ -90,17 +100,14 @@ def from_run(overrides: list[str], times: list[float]) -> list[dict]:
     runtime.init(rt)
     sc, state, pipeline, ctx = runner.build(spec)
     steps = sorted({int(round(t / ctx.dt)) for t in times})
-    rows = []
     for step in range(steps[-1] + 1):
         ctx.t, ctx.step = step * ctx.dt, step
         ctx.is_sample_step, ctx.records, ctx.step_perm = step in steps, {}, None
-        pipeline.run(state, ctx)  # its layout effect builds the layout at x^n first
+        pipeline.run(state, ctx)
         if step in steps:
-            rows.append(diagnose_layout_of_step(ctx, state, step * ctx.dt))
-            print(_line(rows[-1]), flush=True)
+            yield sc, state, ctx, step * ctx.dt
         if not np.all(np.isfinite(state["u"])):
             break
-    return rows
 
 
 def diagnose_layout_of_step(ctx, state, t):

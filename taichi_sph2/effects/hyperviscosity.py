@@ -60,10 +60,9 @@ class Hyperviscosity(Effect):
 
     def laplacian(self, ops):
         """The step's SPH(2) Laplacian as a SciPy CSR matrix (rows sum to zero)."""
-        from taichi_sph2.operators.laplacian_matrix import pressure_matrix
         from taichi_sph2.linalg.amg import pressure_csr
 
-        a, diag = pressure_matrix(ops).coefficients()   # shared with the PPE's, if any
+        a, diag = ops.pressure_matrix().coefficients()   # shared with the PPE's, if any
         return pressure_csr(a, diag, ops.nl.nbr, ops.nl.count)
 
     def apply(self, state, ctx):

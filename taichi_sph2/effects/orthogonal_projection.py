@@ -63,6 +63,27 @@ from taichi_sph2.linalg.cg import jacobi_cg
 SOLVERS = ("cg", "direct")
 
 
+def project(Ds, V, us, shift, solve):
+    """The V-orthogonal projection of ``us`` onto ``ker D`` for the divergence ``D u = sum_a
+    Ds[a] u_a`` (module docstring): ``(S + eps I) psi = D u*``, ``S = D V^-1 D^T``,
+    ``eps = shift * mean(diag S)``, ``P u* = u* - V^-1 D^T psi``. ``solve(Sr, rhs)`` returns
+    ``(psi, iterations, converged)``. Returns ``(P u*, V^-1 D^T psi, psi, D u*, records)``."""
+    import scipy.sparse as sp
+
+    div = sum(Da @ us[:, a] for a, Da in enumerate(Ds))
+    DT = [Da.T.tocsr() for Da in Ds]
+    S = sum(Da @ sp.diags(1.0 / V) @ DaT for Da, DaT in zip(Ds, DT))
+    eps = shift * float(S.diagonal().mean() or 1.0)
+    Sr = (S + eps * sp.identity(S.shape[0])).tocsr()
+    psi, its, converged = solve(Sr, div)
+    corr = np.stack([(DaT @ psi) / V for DaT in DT], axis=1)
+    u = us - corr
+    after = sum(Da @ u[:, a] for a, Da in enumerate(Ds))
+    res = float(np.linalg.norm(Sr @ psi - div) / max(np.linalg.norm(div), 1e-300))
+    return u, corr, psi, div, {"ppe_residual": res, "div_u_after": float(np.abs(after).max()),
+                               "ppe_iterations": its, "ppe_converged": converged}
+
+
 @register
 class OrthogonalProjection(Effect):
     name = "orthogonal_projection"
@@ -116,22 +137,10 @@ class OrthogonalProjection(Effect):
 
     def _project(self, ctx, V, us):
         """``(P u*, V^-1 D^T psi, psi, D u*)`` for the step's layout."""
-        import scipy.sparse as sp
-
-        Ds = sparse_gradient(ctx.ops)   # D u = sum_a G_a u_a
-        div = sum(Da @ us[:, a] for a, Da in enumerate(Ds))
-        DT = [Da.T.tocsr() for Da in Ds]
-        S = sum(Da @ sp.diags(1.0 / V) @ DaT for Da, DaT in zip(Ds, DT))
-        eps = self.shift * float(S.diagonal().mean() or 1.0)
-        Sr = (S + eps * sp.identity(S.shape[0])).tocsr()
-        psi, its, converged = self._solve(Sr, div)
+        u, corr, psi, div, info = project(sparse_gradient(ctx.ops), V, us, self.shift,
+                                          self._solve)
         self._psi = psi
-        corr = np.stack([(DaT @ psi) / V for DaT in DT], axis=1)
-        u = us - corr
-        after = sum(Da @ u[:, a] for a, Da in enumerate(Ds))
-        res = float(np.linalg.norm(Sr @ psi - div) / max(np.linalg.norm(div), 1e-300))
-        ctx.records.update(ppe_residual=res, div_u_after=float(np.abs(after).max()),
-                           ppe_iterations=its, ppe_converged=converged)
+        ctx.records.update(info)
         return u, corr, psi, div
 
     def apply(self, state, ctx):

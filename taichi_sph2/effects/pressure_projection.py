@@ -19,9 +19,6 @@ from taichi_sph2.effects import register
 from taichi_sph2.effects.base import Effect
 from taichi_sph2.effects.wall_velocity import shepard
 from taichi_sph2.linalg.bicgstab import bicgstab
-# the Laplacian's coefficients live with the operators; named here too for existing callers
-from taichi_sph2.operators.laplacian_matrix import (PressureKernels, PressureMatrix,  # noqa: F401
-                                                    pressure_kernels, pressure_matrix)
 
 
 WARM_STARTS = ("extrapolate", "previous", "none")
@@ -93,7 +90,7 @@ class PressureProjection(Effect):
         div = np.einsum("ikk->i", out[self.g])  # sum_a [<grad u*_a>(2)]_a
         state["div_u_star"][:] = div
         rhs = self.rho / ctx.dt * div
-        matrix = pressure_matrix(ops)
+        matrix = ops.pressure_matrix()
         a, diag = matrix.coefficients(self.clip_negative, self.laplacian)
         fluid = None if np.all(state["kind"] == 0) else state["kind"] == 0
         if fluid is not None:  # wall rows: p_w = Shepard average of the fluid p, rhs 0

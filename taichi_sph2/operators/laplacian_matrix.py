@@ -3,8 +3,8 @@ Poisson operator of ``pressure_projection`` and the sparse Laplacian of ``hyperv
 
 ``<lap p>_i = sum_j a_ij (p_j - p_i)``, ``diag_i = -sum_j a_ij``. :class:`PressureKernels` are
 the compiled Taichi kernels (one set per engine); :class:`PressureMatrix` holds one layout's
-coefficients, one instance per operator service (:func:`pressure_matrix`), so the effects of a
-step that need them compute them once.
+coefficients, one instance per operator service (``Operators.pressure_matrix()``), so the
+effects of a step that need them compute them once.
 """
 
 import numpy as np
@@ -90,8 +90,9 @@ def pressure_kernels(engine) -> PressureKernels:
 class PressureMatrix:
     """``(a_ij, diag_i)`` of ``<lap p>_i = sum_j a_ij (p_j - p_i)`` for the operator service's
     current layout, rebuilt when the layout changes (``ops.n_layouts``). One per service
-    (:func:`pressure_matrix`), so that the effects of a step that need the same coefficients
-    (the PPE, the hyperviscosity) compute them once.
+    (``Operators.pressure_matrix()``), so that the effects of a step that need the same
+    coefficients (the PPE, the hyperviscosity) compute them once; each option set is kept
+    separately, and the returned arrays are shared, so callers copy before changing them.
 
     ``clip_negative`` drops negative off-diagonal coefficients (an M-matrix again; rows still
     sum to zero), giving up consistency where the SPH(2) stencil lost positivity."""
@@ -101,7 +102,6 @@ class PressureMatrix:
         self.kernels = pressure_kernels(ops.engine)
         self._layout_key = None
         self._by_options = {}   # (clip_negative, kind) -> (a, diag) of the current layout
-        self._a = self._diag = None
         self.n_computed = 0     # coefficient sets computed (tests count the shared work)
 
     def coefficients(self, clip_negative: bool = False, kind: str = "sph2"):
@@ -121,21 +121,12 @@ class PressureMatrix:
                 diag = -a.sum(axis=1)
             self._by_options[opts] = (a, diag)
             self.n_computed += 1
-        self._a, self._diag = self._by_options[opts]
-        return self._a, self._diag
+        return self._by_options[opts]
 
     def apply(self, p, pin=-1, a=None):
-        """``sum_j a_ij (p_j - p_i)`` with the coefficients last asked for, or with ``a`` (the
-        same neighbour lists, other rows: the walls', or another option set's)."""
+        """``sum_j a_ij (p_j - p_i)`` with ``a`` (the same neighbour lists, any rows: the
+        walls', another option set's), by default this layout's plain SPH(2) coefficients."""
         out = np.zeros_like(p)
-        self.kernels.apply_laplacian(self.ops.geo, self._a if a is None else a,
-                                     np.ascontiguousarray(p), int(pin), out)
+        a = self.coefficients()[0] if a is None else a
+        self.kernels.apply_laplacian(self.ops.geo, a, np.ascontiguousarray(p), int(pin), out)
         return out
-
-
-def pressure_matrix(ops) -> PressureMatrix:
-    """The operator service's one :class:`PressureMatrix` (kept in ``ops.shared``)."""
-    m = ops.shared.get("pressure_matrix")
-    if m is None:
-        m = ops.shared["pressure_matrix"] = PressureMatrix(ops)
-    return m

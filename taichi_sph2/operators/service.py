@@ -136,9 +136,8 @@ class Operators:
     it unless the options set it. The pressure solve needs a solve operator linear in y
     (:meth:`linear_solve_operator`): other policies are replaced there by ``ppe_regularizer``
     (name, options); default the paper's memoryless rule (``adaptive``, ``rule=paper``),
-    docs/regularizers.md §1.4. Layout-dependent data that effects derive (the pressure
-    matrix) is keyed by ``n_layouts``, the count of layouts built; what several effects share
-    lives in ``shared``.
+    docs/regularizers.md §1.4. Layout-dependent data derived from it (the pressure matrix,
+    :meth:`pressure_matrix`) is keyed by ``n_layouts``, the count of layouts built.
     ``regularizer`` may also be a built :class:`~taichi_sph2.regularizers.base.Regularizer`.
     ``support``: a support policy (:mod:`taichi_sph2.support`); a framed one chooses every
     particle's frame ``B_i`` at each :meth:`update` (docs/operators.md §9), None the fixed
@@ -175,10 +174,17 @@ class Operators:
         self.geo = None
         self.nl = None
         self.n_layouts = 0
-        #: data derived from the layouts that several effects of a step use (e.g. the PPE's
-        #: and the hyperviscosity's one ``PressureMatrix``); each entry checks ``n_layouts``
-        #: itself, and it lives as long as this service, i.e. one run
-        self.shared: dict = {}
+        self._pressure_matrix = None  # built on first use (pressure_matrix)
+
+    def pressure_matrix(self):
+        """This service's one :class:`~taichi_sph2.operators.laplacian_matrix.PressureMatrix`:
+        the SPH(2) Laplacian's pair coefficients of the current layout, shared by the effects
+        that need them (the PPE, the hyperviscosity), computed once per layout and option set."""
+        if self._pressure_matrix is None:
+            from taichi_sph2.operators.laplacian_matrix import PressureMatrix
+
+            self._pressure_matrix = PressureMatrix(self)
+        return self._pressure_matrix
 
     def allocated_state(self) -> list[str]:
         """Names of the regularizer state arrays this run holds (empty without kalman)."""
