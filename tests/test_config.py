@@ -229,6 +229,7 @@ def test_two_job_multirun_through_launcher(tmp_path, launcher):
     ("runtime.arch=tpu", "runtime.arch"),
     ("projection.solver=direct", "projection.solver"),  # the approximate PPE takes no solver
     ("projection.shift=0.03", "projection.shift"),      # ... and no shift
+    ("projection.divergence=gmls", "projection.divergence"),  # ... nor a divergence
 ])
 def test_bad_override_names_the_key_and_writes_nothing(tmp_path, override, key):
     args = [override, f"hydra.run.dir={tmp_path}/run"]
@@ -299,11 +300,31 @@ def test_orthogonal_projection_takes_the_group_and_the_effect_options():
     assert names.count("orthogonal_projection") == 1
     assert "pressure_projection" not in names and "pressure_correction" not in names
     assert names.index("orthogonal_projection") < names.index("position_update")
-    assert spec.effects["orthogonal_projection"] == {"rho": 1.0, "solver": "direct", "shift": 0.03}
+    assert spec.effects["orthogonal_projection"] == {"rho": 1.0, "solver": "direct", "shift": 0.03,
+                                                     "divergence": "sph2"}
     spec, _ = build_spec(compose_cfg(["projection=orthogonal", "projection.shift=0.03"]))
-    assert spec.effects["orthogonal_projection"] == {"rho": 1.0, "solver": "cg", "shift": 0.03}
+    assert spec.effects["orthogonal_projection"] == {"rho": 1.0, "solver": "cg", "shift": 0.03,
+                                                     "divergence": "sph2"}
     with pytest.raises(ValueError, match="projection.shift"):
         build_spec(compose_cfg(["projection=orthogonal", "projection.shift=1.5"]))
+
+
+def test_orthogonal_projection_takes_a_gmls_divergence():
+    """projection.divergence=gmls with its degree and support reaches the effect; each key is
+    refused, naming it and what it takes, where it does not apply or is out of range."""
+    from taichi_sph2.config.build import build_spec
+
+    spec, _ = build_spec(compose_cfg(["projection=orthogonal", "projection.divergence=gmls",
+                                      "projection.gmls_order=3", "projection.gmls_support=1.25"]))
+    assert spec.effects["orthogonal_projection"] == {
+        "rho": 1.0, "solver": "cg", "shift": 1e-3, "divergence": "gmls", "gmls_order": 3,
+        "gmls_support": 1.25}
+    for bad, says in ((["projection.divergence=mls"], "one of ['sph2', 'gmls']"),
+                      (["projection.gmls_order=3"], "only projection.divergence=gmls"),
+                      (["projection.divergence=gmls", "projection.gmls_order=9"], "in 1..6"),
+                      (["projection.divergence=gmls", "projection.gmls_support=0.5"], ">= 1")):
+        with pytest.raises(ValueError, match=says.replace("[", r"\[").replace("]", r"\]")):
+            build_spec(compose_cfg(["projection=orthogonal", *bad]))
 
 
 def test_hyperviscosity_follows_the_viscous_predictor():

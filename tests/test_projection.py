@@ -69,19 +69,25 @@ def test_exact_projection_leaves_a_uniform_divergence():
     assert abs(div.mean() - ctx.records["div_u_uniform"]) <= 1e-8 * div_star
 
 
-def _orthogonal(ops, V, u, shift, solver="direct"):
+#: the projection's divergences under test: SPH(2) (default) and GMLS of degree 4 (§10)
+DIVERGENCES = [{}, {"divergence": "gmls"}]
+
+
+def _orthogonal(ops, V, u, shift, solver="direct", **options):
     from taichi_sph2.effects.base import StepContext
     from taichi_sph2.effects.orthogonal_projection import OrthogonalProjection
 
     ctx = StepContext(dt=1e-3, ops=ops)
-    return OrthogonalProjection(shift=shift, solver=solver)._project(ctx, V, u)[0]
+    return OrthogonalProjection(shift=shift, solver=solver, **options)._project(ctx, V, u)[0]
 
 
-def test_orthogonal_projection_is_a_v_orthogonal_contraction():
+@pytest.mark.parametrize("options", DIVERGENCES, ids=["sph2", "gmls"])
+def test_orthogonal_projection_is_a_v_orthogonal_contraction(options):
     """On a disordered layout, P is self-adjoint in the V inner product, never lengthens a
     velocity in the V norm, and (shift 0, the direct solve of a non-singular S) is idempotent
-    and leaves D u = 0: the defining properties of the orthogonal projection onto ker D."""
-    from taichi_sph2.effects.exact_projection import sparse_gradient
+    and leaves D u = 0: the defining properties of the orthogonal projection onto ker D, for
+    either divergence."""
+    from taichi_sph2.effects.orthogonal_projection import OrthogonalProjection
 
     ops, V = _jittered_ops()
     rng = np.random.default_rng(3)
@@ -91,15 +97,16 @@ def test_orthogonal_projection_is_a_v_orthogonal_contraction():
         return float(np.sum(V[:, None] * a * b))
 
     for shift in (0.0, 1e-3):
-        Pu, Pw = _orthogonal(ops, V, u, shift), _orthogonal(ops, V, w, shift)
+        Pu, Pw = _orthogonal(ops, V, u, shift, **options), _orthogonal(ops, V, w, shift, **options)
         assert abs(dot(Pu, w) - dot(u, Pw)) <= ORTHOGONAL_ROUNDOFF_REL * (dot(u, u) * dot(w, w)) ** 0.5
         assert dot(Pu, Pu) <= dot(u, u) * (1 + ORTHOGONAL_ROUNDOFF_REL)
-    Pu = _orthogonal(ops, V, u, 0.0)
-    Gs = sparse_gradient(ops)
+    Pu = _orthogonal(ops, V, u, 0.0, **options)
+    Gs, _ = OrthogonalProjection(**options).divergence_matrices(ops)
     div = Gs[0] @ Pu[:, 0] + Gs[1] @ Pu[:, 1]
     div0 = Gs[0] @ u[:, 0] + Gs[1] @ u[:, 1]
     assert np.abs(div).max() <= ORTHOGONAL_IDEMPOTENT_REL * np.abs(div0).max()
-    assert np.abs(_orthogonal(ops, V, Pu, 0.0) - Pu).max() <= ORTHOGONAL_IDEMPOTENT_REL * np.abs(Pu).max()
+    again = _orthogonal(ops, V, Pu, 0.0, **options)
+    assert np.abs(again - Pu).max() <= ORTHOGONAL_IDEMPOTENT_REL * np.abs(Pu).max()
 
 
 def test_orthogonal_projection_cg_matches_the_direct_solve_and_reuses_its_multiplier():
@@ -123,7 +130,8 @@ def test_orthogonal_projection_cg_matches_the_direct_solve_and_reuses_its_multip
     assert ctx.records["ppe_iterations"] == 0 and ctx.records["ppe_converged"]
 
 
-def test_orthogonal_projection_keeps_a_smooth_solenoidal_field():
+@pytest.mark.parametrize("options", DIVERGENCES, ids=["sph2", "gmls"])
+def test_orthogonal_projection_keeps_a_smooth_solenoidal_field(options):
     """A smooth divergence-free field is changed by no more than D's truncation error allows
     (tests/tolerances.py), while most of a gradient field is removed."""
     ops, V = _jittered_ops()
@@ -133,10 +141,24 @@ def test_orthogonal_projection_keeps_a_smooth_solenoidal_field():
                     -np.cos(k * x[:, 0]) * np.sin(k * x[:, 1])], 1)
     grad = np.stack([np.cos(k * x[:, 0]) * np.cos(k * x[:, 1]),
                      -np.sin(k * x[:, 0]) * np.sin(k * x[:, 1])], 1)   # grad of sin cos / k
-    rel = np.linalg.norm(_orthogonal(ops, V, sol, 1e-3) - sol) / np.linalg.norm(sol)
+    rel = np.linalg.norm(_orthogonal(ops, V, sol, 1e-3, **options) - sol) / np.linalg.norm(sol)
     assert rel < ORTHOGONAL_SOLENOIDAL_MOVE_MAX
-    kept = np.linalg.norm(_orthogonal(ops, V, grad, 1e-3)) / np.linalg.norm(grad)
+    kept = np.linalg.norm(_orthogonal(ops, V, grad, 1e-3, **options)) / np.linalg.norm(grad)
+
     assert kept < ORTHOGONAL_GRADIENT_KEPT_MAX
+
+
+def test_gmls_divergence_holds_a_solenoidal_field_closer():
+    """The reason for ``divergence=gmls`` (docs/operators.md §10): on a disordered layout its
+    divergence-free space is nearer a smooth solenoidal field than SPH(2)'s. Measured on this
+    layout (16 x 16, jitter 0.3): 0.0019 against 0.0129 of the field's norm; 3x is asked."""
+    ops, V = _jittered_ops()
+    x = ops.x
+    k = 2 * np.pi
+    sol = np.stack([np.sin(k * x[:, 0]) * np.cos(k * x[:, 1]),
+                    -np.cos(k * x[:, 0]) * np.sin(k * x[:, 1])], 1)
+    moved = [np.linalg.norm(_orthogonal(ops, V, sol, 1e-3, **o) - sol) for o in DIVERGENCES]
+    assert moved[1] < moved[0] / 3
 
 
 def test_projection_spectrum_on_known_operators():

@@ -12,6 +12,13 @@ REFERENCE_REL = 1e-9
 #: scatter by about +-0.15 around the asymptotic rate (docs/metrics.md §7.1 table).
 SLOPE_TOL = 0.25
 
+#: The GMLS gradient (normal equations, batched LU) against an independent weighted
+#: least-squares fit of the same data (NumPy lstsq, QR of sqrt(w) P in physical coordinates):
+#: the normal equations square the fit's condition number, so the two agree to
+#: kappa(M) * eps ~ 1e-12 for the kappa(M) ~ 1e3-1e4 of a cubic fit on 20-40 neighbours; 1e-9
+#: leaves margin, and a wrong frame, weight or monomial is off by 1e-3 or more.
+GMLS_REL = 1e-9
+
 #: Kernel normalisation and gradient moments by lattice quadrature (h/dx = 4 and 8): the midpoint rule on a smooth
 #: compactly supported kernel is accurate to ~1e-6; 1e-4 leaves margin without hiding a wrong
 #: constant (a wrong normalisation is off by >= 1e-2).
@@ -115,7 +122,8 @@ ORTHOGONAL_CG_DIRECT_REL = 1e-6
 #: over sigma_min(D): measured 0.013 relative; bar 0.05. A gradient field of the same
 #: wavelength keeps 0.39 of its length (the adjoint gradient is inconsistent on the jittered
 #: layout; a consistent pair would leave ~0); bar 0.5 -- a P that kept the field whole (1.0)
-#: or doubled its error fails.
+#: or doubled its error fails. With the GMLS divergence of degree 4 (docs/operators.md §10): 0.0019
+#: and 0.23, under the same bars.
 ORTHOGONAL_SOLENOIDAL_MOVE_MAX = 0.05
 ORTHOGONAL_GRADIENT_KEPT_MAX = 0.5
 

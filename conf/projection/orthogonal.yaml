@@ -7,3 +7,6 @@ defaults:
 name: orthogonal
 solver: cg   # cg: Jacobi-preconditioned conjugate gradients (SciPy); direct: sparse LU
 shift: 1.0e-3  # [-] eps = shift * mean(diag S): leaves S's near-null modes out (docs/isph.md §4.7)
+divergence: sph2  # sph2: the SPH(2) divergence; gmls: a higher-order fit (docs/operators.md §10)
+# with divergence=gmls: gmls_order (polynomial degree, default 4) and gmls_support (its support
+# over the SPH(2) one, default 1.5), e.g. projection.divergence=gmls projection.gmls_order=3

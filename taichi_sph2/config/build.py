@@ -141,10 +141,13 @@ def _projection(cfg: DictConfig, effects: dict) -> None:
     by ``exact_projection`` (``K = D G``, docs/isph.md §4.6); ``projection=orthogonal`` replaces
     it and ``pressure_correction`` by ``orthogonal_projection`` (the V-orthogonal projection
     onto the kernel of the SPH(2) divergence, docs/isph.md §4.7)."""
-    from taichi_sph2.effects.orthogonal_projection import SOLVERS
+    from taichi_sph2.effects.orthogonal_projection import DIVERGENCES, SOLVERS
+    from taichi_sph2.operators.gmls import MAX_ORDER
 
     name, solver = cfg.projection.name, cfg.projection.get("solver")
     shift = cfg.projection.get("shift")
+    divergence = cfg.projection.get("divergence")
+    order, support = cfg.projection.get("gmls_order"), cfg.projection.get("gmls_support")
     if name not in PROJECTIONS:
         raise ValueError(f"projection.name={name!r} is not one of {list(PROJECTIONS)}")
     if solver is not None and (name != "orthogonal" or solver not in SOLVERS):
@@ -153,6 +156,18 @@ def _projection(cfg: DictConfig, effects: dict) -> None:
     if shift is not None and (name != "orthogonal" or not 0.0 <= float(shift) < 1.0):
         raise ValueError(f"projection.shift={shift!r}: only projection=orthogonal takes a shift "
                          "(of its divergence constraint, docs/isph.md §4.7), in [0, 1)")
+    if divergence is not None and (name != "orthogonal" or divergence not in DIVERGENCES):
+        raise ValueError(f"projection.divergence={divergence!r}: only projection=orthogonal "
+                         f"takes a divergence, one of {list(DIVERGENCES)}")
+    for key, value in (("gmls_order", order), ("gmls_support", support)):
+        if value is not None and divergence != "gmls":
+            raise ValueError(f"projection.{key}={value!r}: only projection.divergence=gmls "
+                             "takes it")
+    if order is not None and not 1 <= int(order) <= MAX_ORDER:
+        raise ValueError(f"projection.gmls_order={order!r} must be in 1..{MAX_ORDER}")
+    if support is not None and not float(support) >= 1.0:
+        raise ValueError(f"projection.gmls_support={support!r} must be >= 1 (a multiple of the "
+                         "SPH(2) support)")
     if name == "approximate":
         return
     if "pressure_projection" not in effects:
@@ -163,6 +178,9 @@ def _projection(cfg: DictConfig, effects: dict) -> None:
     # go on top of what the projection group gives, in the place of the PPE
     kw = ({"rho": params.get("rho", 1.0)} | ({"solver": solver} if solver else {})
           | ({"shift": float(shift)} if shift is not None else {})
+          | ({"divergence": divergence} if divergence is not None else {})
+          | ({"gmls_order": int(order)} if order is not None else {})
+          | ({"gmls_support": float(support)} if support is not None else {})
           | dict(effects.get(new) or {}))
     items = [(new, kw) if e == "pressure_projection"
              else (e, p) for e, p in effects.items()

@@ -93,6 +93,9 @@ class ProjectionConf:
     name: str = "approximate"
     solver: Optional[str] = None  # orthogonal only: cg (its default) or direct (sparse LU)
     shift: Optional[float] = None  # orthogonal only: eps / mean(diag S) in [0, 1) (default 1e-3)
+    divergence: Optional[str] = None  # orthogonal only: sph2 (its default) or gmls
+    gmls_order: Optional[int] = None  # divergence=gmls: polynomial degree, 1..6 (default 4)
+    gmls_support: Optional[float] = None  # divergence=gmls: support / SPH(2) support, >= 1 (1.5)
 
 
 @dataclass

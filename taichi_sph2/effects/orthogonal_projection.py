@@ -47,6 +47,15 @@ against 144-219 ms for SuperLU; N = 6400, 87-154 ms against 2.9 s. Algebraic mul
 (61-125 CG iterations, 91-483 ms with its setup): the shifted near-null modes are
 checkerboards, not the smooth modes AMG coarsens.
 
+The divergence (``divergence``): ``sph2`` (default), the SPH(2) divergence above, on the
+operators' own neighbour lists; ``gmls``, the trace of a GMLS gradient exact for polynomials of
+degree ``gmls_order`` (default 4) on a support ``gmls_support`` (default 1.5) times the SPH(2)
+one, in the same per-particle frames (:mod:`taichi_sph2.operators.gmls`, docs/operators.md
+§10). The projection is the same V-orthogonal one for either, so non-expansive on every layout;
+only which fields count as divergence-free changes. On the stretched layouts of the dynamic
+Taylor-Green run the GMLS divergence holds the exact flow 6x closer than SPH(2)'s at t = 1 s
+(docs/results_dynamic_support.md §4.4).
+
 The pressure it writes is ``p = -rho/dt V^-1 psi`` (zero mean), so that
 ``u^{n+1} = u* - dt/rho G* p``, and ``grad_p = G* p``. This effect replaces both
 ``pressure_projection`` and ``pressure_correction``; periodic scenes only (no wall rows).
@@ -61,6 +70,8 @@ from taichi_sph2.linalg.cg import jacobi_cg
 
 #: the solves of ``(S + eps I) psi = D u*`` (module docstring)
 SOLVERS = ("cg", "direct")
+#: the divergences it can keep zero (module docstring)
+DIVERGENCES = ("sph2", "gmls")
 
 
 def project(Ds, V, us, shift, solve):
@@ -93,7 +104,10 @@ class OrthogonalProjection(Effect):
     needs_operators = True
 
     def __init__(self, rho: float = 1.0, shift: float = 1e-3, solver: str = "cg",
-                 rtol: float = 1e-10, maxiter: int = 5000):
+                 rtol: float = 1e-10, maxiter: int = 5000, divergence: str = "sph2",
+                 gmls_order: int = 4, gmls_support: float = 1.5):
+        from taichi_sph2.operators.gmls import MAX_ORDER
+
         if not rho > 0:
             raise ValueError(f"effects.orthogonal_projection.rho={rho} must be > 0")
         if not 0 <= shift < 1:
@@ -104,8 +118,22 @@ class OrthogonalProjection(Effect):
         if not 0 < rtol < 1 or maxiter < 1:
             raise ValueError(f"effects.orthogonal_projection: need 0 < rtol < 1 (got {rtol}) and "
                              f"maxiter >= 1 (got {maxiter})")
+        if divergence not in DIVERGENCES:
+            raise ValueError(f"effects.orthogonal_projection.divergence={divergence!r} is not one "
+                             f"of {list(DIVERGENCES)}")
+        if int(gmls_order) != gmls_order or not 1 <= gmls_order <= MAX_ORDER:
+            raise ValueError(f"effects.orthogonal_projection.gmls_order={gmls_order} must be an "
+                             f"integer in 1..{MAX_ORDER}")
+        if not gmls_support >= 1.0:
+            raise ValueError(f"effects.orthogonal_projection.gmls_support={gmls_support} must be "
+                             ">= 1 (a multiple of the SPH(2) support)")
         self.rho, self.shift, self.solver = float(rho), float(shift), solver
         self.rtol, self.maxiter = float(rtol), int(maxiter)
+        self.divergence, self.gmls_order = divergence, int(gmls_order)
+        self.gmls_support = float(gmls_support)
+        if divergence == "gmls":
+            self.records = self.records + ("gmls_cond_max", "gmls_neighbours_min")
+        self._gmls_capacity = None  # the GMLS lists' capacity, grown as the cell list grows it
         self._psi = None  # the previous step's multiplier: CG's initial guess
 
     def permute(self, perm):
@@ -135,10 +163,29 @@ class OrthogonalProjection(Effect):
         self.shapes = {"u": (state.dim,), "grad_p": (state.dim,)}
         super().setup(state, ctx)
 
+    def divergence_matrices(self, ops):
+        """``[D_x, D_y(, D_z)]`` (CSR) of the step's layout, ``D u = sum_a D_a u_a``, and the
+        records of their construction."""
+        if self.divergence == "sph2":
+            return sparse_gradient(ops), {}
+        from taichi_sph2.operators.gmls import gmls_gradient
+
+        kernel = ops.engine.kernel
+        H = ops.h * self.gmls_support
+        cap = self._gmls_capacity or int(ops.nl.capacity * self.gmls_support ** ops.dim) + 8
+        nl = ops.cells.build(ops.x, kernel.support_radius(H), ops.domain, cap,
+                             on_overflow="grow", frames=ops.frames)
+        self._gmls_capacity = max(cap, nl.max_count + nl.max_count // 4 + 1)
+        Ds, info = gmls_gradient(ops.x, ops.V, nl.nbr, nl.count, ops.domain, ops.frames, H,
+                                 self.gmls_order, kernel.f_np, kernel.support_factor)
+        return Ds, {"gmls_cond_max": info["cond_max"],
+                    "gmls_neighbours_min": info["neighbours_min"]}
+
     def _project(self, ctx, V, us):
         """``(P u*, V^-1 D^T psi, psi, D u*)`` for the step's layout."""
-        u, corr, psi, div, info = project(sparse_gradient(ctx.ops), V, us, self.shift,
-                                          self._solve)
+        Ds, made = self.divergence_matrices(ctx.ops)
+        ctx.records.update(made)
+        u, corr, psi, div, info = project(Ds, V, us, self.shift, self._solve)
         self._psi = psi
         ctx.records.update(info)
         return u, corr, psi, div
