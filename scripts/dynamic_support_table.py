@@ -42,6 +42,8 @@ def runs(dirs):
             if reg == "adaptive" and cfg["regularizer"].get("rule") == "paper":
                 reg = "adaptive_paper"
             proj = cfg.get("projection", {}).get("name", "approximate")
+            if cfg.get("projection", {}).get("divergence") == "gmls":   # docs/operators.md §10
+                proj += f" (GMLS {cfg['projection'].get('gmls_order') or 4})"
             hv = cfg.get("hyperviscosity", {})
             if hv.get("name", "none") != "none":   # docs/isph.md §3.1
                 proj += f" + hyperviscosity {hv['nu4']:g}"

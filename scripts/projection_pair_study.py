@@ -18,6 +18,10 @@ docs/isph.md §4.7):
   divergence-free space (``P`` the V-orthogonal projection onto ``ker D``, with the shift of
   the package's effect); no scheme that enforces ``D u = 0`` can be closer than this.
 
+``--gmls`` adds the pair of the package's ``projection.divergence=gmls`` (docs/operators.md
+§10): the trace of a GMLS gradient of degree 4 on 1.5 times the support as ``D``, its negative
+adjoint as ``G*``.
+
 ``--mimetic`` adds the pair built from antisymmetric pair vectors ``A_ij = -A_ji``:
 ``(D u)_i = 1/(2 V_i) sum_j A_ij . (u_j - u_i)``, whose ``G*`` has the same coefficients
 (adjoint by construction). ``A`` is the least-squares-nearest correction of the antisymmetrized
@@ -124,7 +128,7 @@ def orthogonal_projection(Ds, V, u, shift=1e-3, rtol=1e-12):
     return P_u
 
 
-def measure(ops, V, t, exact, mimetic=False) -> list[dict]:
+def measure(ops, V, t, exact, mimetic=False, gmls=False) -> list[dict]:
     """The module docstring's rows for one layout; ``exact`` the scene's exact solution, which
     must have a pressure (the Taylor-Green flow)."""
     from taichi_sph2.effects.exact_projection import sparse_gradient
@@ -140,6 +144,10 @@ def measure(ops, V, t, exact, mimetic=False) -> list[dict]:
     Ds = sparse_gradient(ops)
     G = np.stack([Da @ p_e for Da in Ds], axis=1)
     pairs = {"sph2": (Ds, {})}
+    if gmls:
+        from taichi_sph2.effects.orthogonal_projection import OrthogonalProjection
+
+        pairs["gmls"] = OrthogonalProjection(divergence="gmls").divergence_matrices(ops)
     if mimetic:
         pairs["mimetic"] = mimetic_pair(x, V, Ds, ops.domain)
     rows = []
@@ -160,6 +168,7 @@ def main(argv=None) -> int:
     ap.add_argument("--run", help="overrides of a run to measure in-process (quoted)")
     ap.add_argument("--times", type=float, nargs="+", help="with --run: its times [s]")
     ap.add_argument("--mimetic", action="store_true", help="add the mimetic pair (slow: LSMR)")
+    ap.add_argument("--gmls", action="store_true", help="add the GMLS divergence's pair")
     ap.add_argument("-o", "--out", help="write the table as CSV (atomically)")
     a = ap.parse_args(argv)
     if bool(a.run) == bool(a.checkpoints) or bool(a.run) != bool(a.times):
@@ -168,7 +177,7 @@ def main(argv=None) -> int:
                else (load_layout(p) for p in a.checkpoints))
     rows = []
     for ops, V, t, exact in layouts:
-        for r in measure(ops, V, t, exact, a.mimetic):
+        for r in measure(ops, V, t, exact, a.mimetic, a.gmls):
             rows.append(r)
             print(f"t={r['t']:.3f} {r['pair']:8s} grad {r['grad_err']:.3g}  "
                   f"adjoint grad {r['adjoint_grad_err']:.3g}  offset {r['offset']:.3g}", flush=True)

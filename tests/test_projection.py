@@ -161,6 +161,20 @@ def test_gmls_divergence_holds_a_solenoidal_field_closer():
     assert moved[1] < moved[0] / 3
 
 
+def test_gmls_support_stays_below_half_the_periodic_box():
+    """A GMLS support that would reach half the periodic box (two images of one neighbour) is
+    cut to just below it, per particle, and counted; the fit is then the one of that support."""
+    from taichi_sph2.effects.orthogonal_projection import OrthogonalProjection
+
+    ops, V = _jittered_ops()          # box 1, h = 1.3 / 16: the cut is at s = 0.99 / (4 h) = 3.05
+    Ds, info = OrthogonalProjection(divergence="gmls", gmls_support=4.0).divergence_matrices(ops)
+    assert info["gmls_capped"] == len(V)
+    cut, _ = OrthogonalProjection(divergence="gmls", gmls_support=0.99 / (4 * ops.h)
+                                  ).divergence_matrices(ops)
+    assert abs(Ds[0] - cut[0]).max() <= 1e-12 * abs(cut[0]).max()
+    assert OrthogonalProjection(divergence="gmls").divergence_matrices(ops)[1]["gmls_capped"] == 0
+
+
 def test_projection_spectrum_on_known_operators():
     """P = I - G K^+ D with K = D G / c has mu = c on range(D G): rho(P) = |1 - c| for c > 2,
     1 for 0 < c <= 2; K = D G gives an idempotent P with ||P||_2 >= 1."""

@@ -132,7 +132,8 @@ class OrthogonalProjection(Effect):
         self.divergence, self.gmls_order = divergence, int(gmls_order)
         self.gmls_support = float(gmls_support)
         if divergence == "gmls":
-            self.records = self.records + ("gmls_cond_max", "gmls_neighbours_min")
+            self.records = self.records + ("gmls_cond_max", "gmls_neighbours_min",
+                                           "gmls_capped")
         self._gmls_capacity = None  # the GMLS lists' capacity, grown as the cell list grows it
         self._psi = None  # the previous step's multiplier: CG's initial guess
 
@@ -171,15 +172,28 @@ class OrthogonalProjection(Effect):
         from taichi_sph2.operators.gmls import gmls_gradient
 
         kernel = ops.engine.kernel
-        H = ops.h * self.gmls_support
-        cap = self._gmls_capacity or int(ops.nl.capacity * self.gmls_support ** ops.dim) + 8
-        nl = ops.cells.build(ops.x, kernel.support_radius(H), ops.domain, cap,
-                             on_overflow="grow", frames=ops.frames)
+        N, d = ops.x.shape
+        B = ops.frames if ops.frames is not None else np.broadcast_to(np.eye(d), (N, d, d))
+        # each particle's support is gmls_support times its SPH(2) ellipse, but its longest
+        # half-axis stays below a quarter of the shortest periodic length (a support reaching
+        # half the box would see a neighbour's two images); folded into the frame
+        # B_i / s_i, so that |B_i r| < 2 h s_i is the cell list's |(B_i / s_i) r| < 2 h
+        s_i = np.full(N, self.gmls_support)
+        periodic = [L for L, p in zip(ops.domain.length, ops.domain.periodic) if p]
+        if periodic:
+            smin = np.linalg.svd(B, compute_uv=False)[:, -1]
+            s_i = np.minimum(s_i, 0.99 * min(periodic) * smin
+                             / (4.0 * kernel.support_factor / 2.0 * ops.h))
+        frames = B / s_i[:, None, None]
+        cap = self._gmls_capacity or int(ops.nl.capacity * self.gmls_support ** d) + 8
+        nl = ops.cells.build(ops.x, kernel.support_radius(ops.h), ops.domain, cap,
+                             on_overflow="grow", frames=frames)
         self._gmls_capacity = max(cap, nl.max_count + nl.max_count // 4 + 1)
-        Ds, info = gmls_gradient(ops.x, ops.V, nl.nbr, nl.count, ops.domain, ops.frames, H,
+        Ds, info = gmls_gradient(ops.x, ops.V, nl.nbr, nl.count, ops.domain, frames, ops.h,
                                  self.gmls_order, kernel.f_np, kernel.support_factor)
         return Ds, {"gmls_cond_max": info["cond_max"],
-                    "gmls_neighbours_min": info["neighbours_min"]}
+                    "gmls_neighbours_min": info["neighbours_min"],
+                    "gmls_capped": int(np.count_nonzero(s_i < self.gmls_support))}
 
     def _project(self, ctx, V, us):
         """``(P u*, V^-1 D^T psi, psi, D u*)`` for the step's layout."""

@@ -43,7 +43,8 @@ template: |
     projection   the pressure Poisson operator: approximate (default, the SPH(2)
                  Laplacian), exact (K = D G, the step's own divergence of its gradient),
                  orthogonal (the nearest field the SPH(2) divergence calls divergence-free;
-                 projection.solver=cg (default) or direct)
+                 projection.solver=cg (default) or direct; projection.divergence=gmls: a
+                 higher-order divergence, projection.gmls_order, projection.gmls_support)
     hyperviscosity  numerical fourth-order dissipation after the viscous predictor: none
                  (default), sph2 ((V + dt nu4 L^T V L) u** = V u*, hyperviscosity.nu4)
     time         time step: fixed (default, dt = 1e-3 s), cfl
