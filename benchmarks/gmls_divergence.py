@@ -42,7 +42,8 @@ def point(out: Path, label: str, n: int, extra: list[str], t_end: float) -> dict
     info = json.loads((out / "result.json").read_text())["info"]
     row = {"variant": label, "N": n, "status": res["status"], "load": load,
            "cost_s_per_s": cost,
-           "projection_share": info.get("wall_orthogonal_projection_s", np.nan)
+           "projection_share": info.get("wall_per_effect_s", {}).get("orthogonal_projection",
+                                                                      np.nan)
            / info.get("wall_loop_s", np.nan)}
     for T in (0.5, t_end):   # linear between metrics rows (a CFL step need not land on T)
         ok = float(m["t"].iloc[-1]) >= T * (1 - 1e-6)

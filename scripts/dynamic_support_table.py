@@ -43,7 +43,9 @@ def runs(dirs):
                 reg = "adaptive_paper"
             proj = cfg.get("projection", {}).get("name", "approximate")
             if cfg.get("projection", {}).get("divergence") == "gmls":   # docs/operators.md §10
-                proj += f" (GMLS {cfg['projection'].get('gmls_order') or 4})"
+                c = cfg["projection"]     # the effect's defaults where the keys are unset
+                proj += (f" (GMLS {c.get('gmls_order') or 4}, "
+                         f"support {c.get('gmls_support') or 1.5:g})")
             hv = cfg.get("hyperviscosity", {})
             if hv.get("name", "none") != "none":   # docs/isph.md §3.1
                 proj += f" + hyperviscosity {hv['nu4']:g}"

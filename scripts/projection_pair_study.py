@@ -12,7 +12,8 @@ For each layout (a run's at the given times, run in-process, or a checkpoint's: 
 docs/isph.md §4.7):
 
 * ``grad_err``: ``||G p_e - grad p_e||_V / ||grad p_e||_V`` with ``G`` the consistent SPH(2)
-  gradient (the same for both pairs' rows), ``p_e`` the exact pressure;
+  gradient (the same for every pair's row), ``p_e`` the exact pressure;
+* ``own_grad_err``: the same for the gradient whose trace is the pair's ``D``;
 * ``adjoint_grad_err``: the same for ``G*``;
 * ``offset``: ``||P u_e - u_e||_V / ||u_e||_V``, how far the exact velocity is from the pair's
   divergence-free space (``P`` the V-orthogonal projection onto ``ker D``, with the shift of
@@ -154,7 +155,9 @@ def measure(ops, V, t, exact, mimetic=False, gmls=False) -> list[dict]:
     for name, (D, info) in pairs.items():
         G_adj = -np.stack([(Da.T @ (V * p_e)) / V for Da in D], axis=1)
         P_u = orthogonal_projection(D, V, u_e)
+        G_own = np.stack([Da @ p_e for Da in D], axis=1)
         rows.append({"t": t, "pair": name, "n": len(x), "grad_err": norm(G - gp_e) / norm(gp_e),
+                     "own_grad_err": norm(G_own - gp_e) / norm(gp_e),
                      "adjoint_grad_err": norm(G_adj - gp_e) / norm(gp_e),
                      "offset": norm(P_u - u_e) / norm(u_e), **info})
     return rows
@@ -180,6 +183,7 @@ def main(argv=None) -> int:
         for r in measure(ops, V, t, exact, a.mimetic, a.gmls):
             rows.append(r)
             print(f"t={r['t']:.3f} {r['pair']:8s} grad {r['grad_err']:.3g}  "
+                  f"own grad {r['own_grad_err']:.3g}  "
                   f"adjoint grad {r['adjoint_grad_err']:.3g}  offset {r['offset']:.3g}", flush=True)
     df = pd.DataFrame(rows)
     if a.out:

@@ -16,12 +16,14 @@ def _layout(n, dim, jitter, seed, periodic):
     g = (np.arange(n) + 0.5) / n
     X = np.stack(np.meshgrid(*([g] * dim), indexing="ij"), -1).reshape(-1, dim)
     x = X + rng.uniform(-jitter, jitter, X.shape) / n
-    return x, np.full(len(x), 1.0 / n**dim), rng, Domain.from_box(dim, [1.0] * dim if periodic else None)
+    V = rng.uniform(0.5, 1.5, len(x)) / n**dim      # unequal volumes: a lost V_j must fail
+    return x, V, rng, Domain.from_box(dim, [1.0] * dim if periodic else None)
 
 
 def _frames(rng, N, dim, amp):
-    A = rng.normal(size=(N, dim, dim)) * amp
-    B = np.eye(dim) + 0.5 * (A + np.transpose(A, (0, 2, 1)))
+    """Random frames near the identity, not symmetric (a transposed frame must fail), unit
+    determinant."""
+    B = np.eye(dim) + rng.normal(size=(N, dim, dim)) * amp
     return B / np.linalg.det(B)[:, None, None] ** (1.0 / dim)
 
 
@@ -88,7 +90,8 @@ def test_exact_for_polynomials_of_its_degree_on_random_frames(dim, order, n, s):
 
 def test_matches_an_independent_pointwise_fit():
     """One particle's coefficients against a direct weighted least-squares fit of the same data
-    (NumPy lstsq in physical coordinates, weights sqrt(w)): the same gradient."""
+    (NumPy's SVD least squares in physical coordinates, rows scaled by sqrt(w)): the same
+    gradient."""
     x, V, rng, dom = _layout(12, 2, 0.3, 3, periodic=True)
     B = _frames(rng, len(x), 2, 0.2)
     H = 1.7 / 12
@@ -98,7 +101,7 @@ def test_matches_an_independent_pointwise_fit():
         r = dom.min_image_np(x - x[i])
         q = np.linalg.norm(r @ B[i].T, axis=1) / H
         m = (q < 2) & (np.arange(len(x)) != i)
-        w = (1 - q[m] / 2) ** 4 * (1 + 2 * q[m]) * V[m]
+        w = (1 - q[m] / 2) ** 4 * (1 + 2 * q[m]) * V[m]   # Wendland C2's shape times V_j
         # monomials of degree 1..3 of rho = B_i r are a basis of those of r: fit in r directly
         P = np.prod(r[m][:, None, :] ** exponents(2, 3), axis=-1)
         a = np.linalg.lstsq(P * np.sqrt(w)[:, None], (phi[m] - phi[i]) * np.sqrt(w), rcond=None)[0]

@@ -175,6 +175,45 @@ def test_gmls_support_stays_below_half_the_periodic_box():
     assert OrthogonalProjection(divergence="gmls").divergence_matrices(ops)[1]["gmls_capped"] == 0
 
 
+def test_gmls_divergence_in_support_frames_and_its_cap():
+    """With support frames B_i the effect's GMLS divergence (its frames folded as B_i / s_i)
+    is the fit on the ellipses |B_i r| < s R with H = s h; ellipses longer than half the box
+    are cut (counted), and no pair of the cut supports is half a box apart."""
+    from taichi_sph2.effects.orthogonal_projection import OrthogonalProjection
+    from taichi_sph2.operators.gmls import gmls_gradient
+    from taichi_sph2.operators.service import Operators
+    from taichi_sph2.particles.domain import Domain
+    from taichi_sph2.support import make_support
+
+    n, rng = 16, np.random.default_rng(4)
+    g = (np.arange(n) + 0.5) / n
+    x = np.stack(np.meshgrid(g, g, indexing="ij"), -1).reshape(-1, 2)
+    x = x + rng.uniform(-0.2, 0.2, x.shape) / n
+    V = np.full(len(x), 1 / n**2)
+    dom = Domain.from_box(2, [1.0, 1.0])
+    ops = Operators(2, "wendland_c2", "none", {}, 1.3 / n, 1 / n, dom,
+                    support=make_support("deformation"))
+    B = np.eye(2) + rng.normal(size=(len(x), 2, 2)) * 0.1
+    B /= np.sqrt(np.linalg.det(B))[:, None, None]
+    ops.update(dom.wrap(x), V, frames=B)
+    eff = OrthogonalProjection(divergence="gmls")
+    Ds, info = eff.divergence_matrices(ops)
+    assert info["gmls_capped"] == 0
+    kernel, s = ops.engine.kernel, 1.5
+    nl = ops.cells.build(ops.x, kernel.support_radius(s * ops.h), dom, 256, frames=B)
+    want, _ = gmls_gradient(ops.x, V, nl.nbr, nl.count, dom, B, s * ops.h, 4, kernel.f_np)
+    for a in range(2):
+        assert abs(Ds[a] - want[a]).max() <= 1e-12 * abs(want[a]).max()
+    long = np.arange(len(x)) % 7 == 0    # SPH(2) half-axis 0.41 of the box, 1.5 x 0.41 > 0.5
+    B2 = B.copy()
+    B2[long] = np.diag([0.4, 1 / 0.4])
+    ops.update(dom.wrap(x), V, frames=B2)
+    Ds, info = eff.divergence_matrices(ops)
+    assert info["gmls_capped"] == np.count_nonzero(long)
+    C = Ds[0].tocoo()
+    assert np.abs(dom.min_image_np(ops.x[C.col] - ops.x[C.row])).max() < 0.5
+
+
 def test_projection_spectrum_on_known_operators():
     """P = I - G K^+ D with K = D G / c has mu = c on range(D G): rho(P) = |1 - c| for c > 2,
     1 for 0 < c <= 2; K = D G gives an idempotent P with ||P||_2 >= 1."""

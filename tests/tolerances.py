@@ -1,7 +1,9 @@
 """Every numerical tolerance of the test suite, with the reason for its value."""
 
 #: Polynomial exactness in f64 (issue #2: <= 1e-10 relative). Round-off of the moment solves
-#: grows like kappa(M) * eps; kappa stays below ~1e3 on the tested layouts (eps = 2.2e-16).
+#: grows like kappa(M) * eps; kappa stays below ~1e3 on the SPH(2) tests' layouts (eps =
+#: 2.2e-16). The GMLS fits of tests/test_gmls.py reach kappa 2.7e4 (degree 3) and 1.3e6
+#: (degree 4, one-sided fits at an open layout's corners), with errors up to 1.8e-12.
 EXACT_REL = 1e-10
 
 #: Taichi engine vs the NumPy reference on the same layout: both are f64 with different
@@ -13,10 +15,11 @@ REFERENCE_REL = 1e-9
 SLOPE_TOL = 0.25
 
 #: The GMLS gradient (normal equations, batched LU) against an independent weighted
-#: least-squares fit of the same data (NumPy lstsq, QR of sqrt(w) P in physical coordinates):
-#: the normal equations square the fit's condition number, so the two agree to
-#: kappa(M) * eps ~ 1e-12 for the kappa(M) ~ 1e3-1e4 of a cubic fit on 20-40 neighbours; 1e-9
-#: leaves margin, and a wrong frame, weight or monomial is off by 1e-3 or more.
+#: least-squares fit of the same data (NumPy's SVD least squares of sqrt(w) P in physical
+#: coordinates): the normal equations square the fit's condition number, so the two agree to
+#: kappa(M) * eps. The tested layout (a cubic fit, random non-symmetric frames) has kappa(M)
+#: up to ~1e2 (measured 33 with symmetric frames): ~1e-14; 1e-9 leaves margin for kappa up to
+#: ~1e6, and a transposed frame, a lost V_j or a wrong monomial is off by 1e-3 or more.
 GMLS_REL = 1e-9
 
 #: Kernel normalisation and gradient moments by lattice quadrature (h/dx = 4 and 8): the midpoint rule on a smooth

@@ -165,9 +165,9 @@ def _projection(cfg: DictConfig, effects: dict) -> None:
                              "takes it")
     if order is not None and not 1 <= int(order) <= MAX_ORDER:
         raise ValueError(f"projection.gmls_order={order!r} must be in 1..{MAX_ORDER}")
-    if support is not None and not float(support) >= 1.0:
-        raise ValueError(f"projection.gmls_support={support!r} must be >= 1 (a multiple of the "
-                         "SPH(2) support)")
+    if support is not None and not (math.isfinite(float(support)) and float(support) >= 1.0):
+        raise ValueError(f"projection.gmls_support={support!r} must be finite and >= 1 (a "
+                         "multiple of the SPH(2) support)")
     if name == "approximate":
         return
     if "pressure_projection" not in effects:
@@ -179,7 +179,7 @@ def _projection(cfg: DictConfig, effects: dict) -> None:
     kw = ({"rho": params.get("rho", 1.0)} | ({"solver": solver} if solver else {})
           | ({"shift": float(shift)} if shift is not None else {})
           | ({"divergence": divergence} if divergence is not None else {})
-          | ({"gmls_order": int(order)} if order is not None else {})
+          | ({"gmls_order": order} if order is not None else {})
           | ({"gmls_support": float(support)} if support is not None else {})
           | dict(effects.get(new) or {}))
     items = [(new, kw) if e == "pressure_projection"

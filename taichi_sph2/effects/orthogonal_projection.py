@@ -51,7 +51,8 @@ The divergence (``divergence``): ``sph2`` (default), the SPH(2) divergence above
 operators' own neighbour lists; ``gmls``, the trace of a GMLS gradient exact for polynomials of
 degree ``gmls_order`` (default 4) on a support ``gmls_support`` (default 1.5) times the SPH(2)
 one, in the same per-particle frames (:mod:`taichi_sph2.operators.gmls`, docs/operators.md
-§10). The projection is the same V-orthogonal one for either, so non-expansive on every layout;
+§10), each capped so that its longest half-axis stays below half the periodic box (records
+``gmls_capped``, ``gmls_cond_max``, ``gmls_neighbours_min``). The projection is the same V-orthogonal one for either, so non-expansive on every layout;
 only which fields count as divergence-free changes. On the stretched layouts of the dynamic
 Taylor-Green run the GMLS divergence holds the exact flow 6x closer than SPH(2)'s at t = 1 s
 (docs/results_dynamic_support.md §4.4).
@@ -121,12 +122,13 @@ class OrthogonalProjection(Effect):
         if divergence not in DIVERGENCES:
             raise ValueError(f"effects.orthogonal_projection.divergence={divergence!r} is not one "
                              f"of {list(DIVERGENCES)}")
-        if int(gmls_order) != gmls_order or not 1 <= gmls_order <= MAX_ORDER:
+        if (isinstance(gmls_order, bool) or int(gmls_order) != gmls_order
+                or not 1 <= gmls_order <= MAX_ORDER):
             raise ValueError(f"effects.orthogonal_projection.gmls_order={gmls_order} must be an "
                              f"integer in 1..{MAX_ORDER}")
-        if not gmls_support >= 1.0:
+        if not (np.isfinite(gmls_support) and gmls_support >= 1.0):
             raise ValueError(f"effects.orthogonal_projection.gmls_support={gmls_support} must be "
-                             ">= 1 (a multiple of the SPH(2) support)")
+                             "finite and >= 1 (a multiple of the SPH(2) support)")
         self.rho, self.shift, self.solver = float(rho), float(shift), solver
         self.rtol, self.maxiter = float(rtol), int(maxiter)
         self.divergence, self.gmls_order = divergence, int(gmls_order)
@@ -175,15 +177,15 @@ class OrthogonalProjection(Effect):
         N, d = ops.x.shape
         B = ops.frames if ops.frames is not None else np.broadcast_to(np.eye(d), (N, d, d))
         # each particle's support is gmls_support times its SPH(2) ellipse, but its longest
-        # half-axis stays below a quarter of the shortest periodic length (a support reaching
-        # half the box would see a neighbour's two images); folded into the frame
-        # B_i / s_i, so that |B_i r| < 2 h s_i is the cell list's |(B_i / s_i) r| < 2 h
+        # half-axis (support radius / sigma_min(B_i) times s_i) stays below half the shortest
+        # periodic length (beyond it a neighbour has two images in the support); folded into
+        # the frame B_i / s_i, so that |B_i r| < s_i R is the cell list's |(B_i / s_i) r| < R
         s_i = np.full(N, self.gmls_support)
         periodic = [L for L, p in zip(ops.domain.length, ops.domain.periodic) if p]
         if periodic:
             smin = np.linalg.svd(B, compute_uv=False)[:, -1]
-            s_i = np.minimum(s_i, 0.99 * min(periodic) * smin
-                             / (4.0 * kernel.support_factor / 2.0 * ops.h))
+            s_i = np.minimum(s_i, 0.99 * (min(periodic) / 2.0) * smin
+                             / kernel.support_radius(ops.h))
         frames = B / s_i[:, None, None]
         cap = self._gmls_capacity or int(ops.nl.capacity * self.gmls_support ** d) + 8
         nl = ops.cells.build(ops.x, kernel.support_radius(ops.h), ops.domain, cap,

@@ -3,7 +3,7 @@ squares (GMLS) on the particles' support frames (docs/operators.md §10).
 
 For particle ``i`` with support frame ``B_i`` (the identity for the fixed support; the
 deformation support's ellipse, docs/operators.md §9) and neighbour ``j`` at ``r_ij = x_j - x_i``,
-``rho_ij = B_i r_ij`` and ``H = s h`` (``s`` the support factor, >= 1), the fit
+``rho_ij = B_i r_ij`` and ``H = s h`` (``s`` the GMLS support multiple, >= 1), the fit
 
     min over a   sum_j w_ij (phi_j - phi_i - a . p(rho_ij / H))^2,
     w_ij = V_j f(|rho_ij| / H)    (f the run's kernel shape, zero outside its support),
@@ -33,8 +33,8 @@ import numpy as np
 
 #: most monomial degree accepted (the fits grow as (m + d)! / (m! d!) unknowns)
 MAX_ORDER = 6
-#: particles per batch of dense solves (bounds the (batch, capacity, n) work arrays)
-_BATCH = 4096
+#: doubles per (batch, capacity, n) work array of the dense solves (2**24: 128 MB)
+_BATCH_DOUBLES = 2**24
 
 
 def exponents(dim: int, order: int) -> np.ndarray:
@@ -67,12 +67,13 @@ def _monomials(z: np.ndarray, exps: np.ndarray) -> np.ndarray:
 def gmls_gradient(x, V, nbr, count, domain, frames, H, order, shape, q_max=2.0):
     """``([G_x, G_y(, G_z)], info)``: SciPy CSR matrices with ``(G_a phi)_i = sum_j c_ij,a
     (phi_j - phi_i)`` (module docstring). ``nbr``/``count``: neighbour lists that hold every
-    ``j`` with ``|B_i r_ij| < q_max H``; ``frames``: ``(N, d, d)`` or None (identity); ``shape``:
-    the kernel's ``f(q)`` (NumPy), supported on ``q < q_max`` (its support factor). ``info``: ``cond_max`` (largest
-    condition number of the ``M_i``) and ``neighbours_min`` (fewest pairs with a weight).
+    ``j`` with ``|B_i r_ij| < q_max H``; ``frames``: ``(N, d, d)`` or None (identity);
+    ``shape``: the kernel's ``f(q)`` (NumPy), supported on ``q < q_max`` (the kernel's support
+    radius over ``h``). ``info``: ``cond_max`` (largest condition number of the ``M_i``) and
+    ``neighbours_min`` (fewest pairs with a weight).
 
-    Raises ``ValueError`` if some particle has fewer weighted neighbours than unknowns: its
-    fit is undetermined."""
+    Raises ``ValueError`` if some particle has fewer weighted neighbours than unknowns, or a
+    singular moment matrix (e.g. neighbours on one line): its fit is undetermined."""
     import scipy.sparse as sp
 
     if not 1 <= int(order) <= MAX_ORDER:
@@ -84,8 +85,9 @@ def gmls_gradient(x, V, nbr, count, domain, frames, H, order, shape, q_max=2.0):
     cap = nbr.shape[1]
     rows, cols, vals = [], [], []
     cond_max, nmin = 0.0, np.inf
-    for lo in range(0, N, _BATCH):
-        hi = min(N, lo + _BATCH)
+    batch = max(1, _BATCH_DOUBLES // max(1, cap * n))
+    for lo in range(0, N, batch):
+        hi = min(N, lo + batch)
         idx = np.arange(lo, hi)
         valid = np.arange(cap)[None, :] < count[idx, None]
         j = np.where(valid, nbr[idx], 0)
@@ -103,7 +105,13 @@ def gmls_gradient(x, V, nbr, count, domain, frames, H, order, shape, q_max=2.0):
         Pw = P * w[..., None]
         M = np.swapaxes(Pw, 1, 2) @ P                        # (b, n, n), symmetric
         ev = np.linalg.eigvalsh(M)
-        cond_max = max(cond_max, float((ev[:, -1] / ev[:, 0]).max()))
+        cond = ev[:, -1] / np.maximum(ev[:, 0], 0.0)      # inf where M is singular
+        if not np.isfinite(cond).all() or cond.max() > 1.0 / np.finfo(float).eps:
+            i = int(idx[np.argmax(np.where(np.isfinite(cond), cond, np.inf))])
+            raise ValueError(f"gmls: particle {i} has a singular moment matrix (kappa = "
+                             f"{cond.max():.3g}) for an order-{order} fit; its neighbours do not "
+                             "determine the polynomial")
+        cond_max = max(cond_max, float(cond.max()))
         # the first d rows of M^-1 (M symmetric): M Y = E^T, then c_ij = B_i^T Y^T p_ij w_ij / H
         E = np.zeros((len(idx), n, d))
         E[:, np.arange(d), np.arange(d)] = 1.0
