@@ -52,10 +52,11 @@ operators' own neighbour lists; ``gmls``, the trace of a GMLS gradient exact for
 degree ``gmls_order`` (default 4) on a support ``gmls_support`` (default 1.5) times the SPH(2)
 one, in the same per-particle frames (:mod:`taichi_sph2.operators.gmls`, docs/operators.md
 §10), each capped so that its longest half-axis stays below half the periodic box (records
-``gmls_capped``, ``gmls_cond_max``, ``gmls_neighbours_min``). The projection is the same V-orthogonal one for either, so non-expansive on every layout;
-only which fields count as divergence-free changes. On the stretched layouts of the dynamic
-Taylor-Green run the GMLS divergence holds the exact flow 6x closer than SPH(2)'s at t = 1 s
-(docs/results_dynamic_support.md §4.4).
+``gmls_capped``, ``gmls_cond_max``, ``gmls_neighbours_min``). The projection is the same
+V-orthogonal one for either, so non-expansive on every layout; only which fields count as
+divergence-free changes. On the stretched layouts of the dynamic Taylor-Green run the GMLS
+divergence holds the exact flow 7x closer than SPH(2)'s at t = 1 s, and the run's ERR u there
+is 0.053 instead of 0.071 (docs/results_dynamic_support.md §4.4).
 
 The pressure it writes is ``p = -rho/dt V^-1 psi`` (zero mean), so that
 ``u^{n+1} = u* - dt/rho G* p``, and ``grad_p = G* p``. This effect replaces both

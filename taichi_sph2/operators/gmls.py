@@ -16,8 +16,8 @@ The gradient is the degree-1 part of ``a`` mapped back to physical coordinates:
 
 ``E`` the rows of the d linear monomials. It is exact for every polynomial of degree <= m on
 any layout where ``M_i`` is invertible (Mirzaei, Schaback & Dehghan 2012, IMA J. Numer. Anal.
-32:983; the GMLS of Trask, Perego & Bochev 2017, SIAM J. Sci. Comput. 39:A479, builds
-divergence operators the same way). With ``m = 2`` it is a quadratic-exact gradient like
+32:983; Trask, Perego & Bochev 2017, SIAM J. Sci. Comput. 39:A479, build a staggered
+meshless divergence and gradient from such fits). With ``m = 2`` it is a quadratic-exact gradient like
 SPH(2)'s, but a different estimator (a kernel-weighted fit, not SPH(2)'s corrected kernel
 gradients).
 
