@@ -33,6 +33,7 @@ def sweep(tmp_path_factory):
     return root
 
 
+@pytest.mark.slow   # default tier under 3 min on the 2-core machine (tiering of 2026-12-20)
 def test_collected_tables_match_each_runs_metrics(sweep):
     runs, metrics = collect([sweep / "kin"])
     assert len(runs) == 3
@@ -45,6 +46,7 @@ def test_collected_tables_match_each_runs_metrics(sweep):
         assert (mine["label"] == r["label"]).all()
 
 
+@pytest.mark.slow   # default tier under 3 min on the 2-core machine (tiering of 2026-12-20)
 def test_report_writes_every_table_and_figure(sweep):
     out = sweep / "report"
     w = build_report([sweep], out, t_fields=0.29)

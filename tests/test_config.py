@@ -83,7 +83,8 @@ def _sweep_params(cfg):
     return out
 
 
-@pytest.mark.parametrize("group", ["experiment", "sweep", "launcher", "debug"])
+@pytest.mark.parametrize("group", [pytest.param("experiment", marks=pytest.mark.slow), "sweep",
+                                   "launcher", "debug"])   # experiment: 19 s, in the slow tier
 def test_overlays_compose(group):
     """Experiments and sweeps: every swept regularizer is an option of the group, and the first
     point of the sweep composes, validates and carries each swept value into the spec;
@@ -241,6 +242,7 @@ def test_bad_override_names_the_key_and_writes_nothing(tmp_path, override, key):
     assert not (tmp_path / "run").exists()
 
 
+@pytest.mark.slow   # default tier under 3 min on the 2-core machine (tiering of 2026-12-20)
 def test_lambda_sweep_compiles_once(tmp_path):
     """The second and later jobs of a lambda sweep add nothing to Taichi's offline cache."""
     cache = tmp_path / "ticache"

@@ -88,6 +88,7 @@ def _check_run_dir(d: Path, ref: Path):
                                       m_ref[["t", "step", "err_grad_vx"]].iloc[:len(m)])
 
 
+@pytest.mark.slow   # default tier under 3 min on the 2-core machine (tiering of 2026-12-20)
 def test_full_disk_keeps_rows_complete_files_and_the_reason(tmp_path, monkeypatch):
     ref = tmp_path / "ref"
     _job(ref)
@@ -305,6 +306,7 @@ def test_reused_sweep_dir_keeps_its_files_and_exits_2(tmp_path, old_sweep):
     assert (d / "0" / ".hydra" / "config.yaml").read_text() == "old: 1\n"
 
 
+@pytest.mark.slow   # default tier under 3 min on the 2-core machine (tiering of 2026-12-20)
 def test_joblib_sweep_prints_the_summary_and_exits_1(tmp_path):
     d = tmp_path / "jl"
     out = _cli(["-m", *TINY, "launcher=joblib", "output.diverge_threshold=1e3,1e-30",

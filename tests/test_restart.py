@@ -40,7 +40,8 @@ def _steps(d: Path) -> list[int]:
     return pd.read_csv(d / "metrics.csv")["step"].tolist()
 
 
-@pytest.mark.parametrize("reg", [pytest.param("none", marks=pytest.mark.slow), "adaptive"])
+@pytest.mark.parametrize("reg", [pytest.param("none", marks=pytest.mark.slow),
+                                 pytest.param("adaptive", marks=pytest.mark.slow)])
 def test_interrupted_and_restarted_run_matches_an_uninterrupted_one(tmp_path, reg):
     """t_end = 0.1 s with its end checkpoint, restarted to 0.2 s == a run to 0.2 s; for the
     stateful adaptive (Kalman) policy this needs its covariance and means, for both the PPE

@@ -18,6 +18,7 @@ from helpers import run_job
 ENV = {**os.environ, "TI_SKIP_VERSION_CHECK": "ON"}
 
 
+@pytest.mark.slow   # default tier under 3 min on the 2-core machine (tiering of 2026-12-20)
 def test_sigterm_keeps_rows_and_snapshots_and_marks_interrupted(tmp_path):
     run = tmp_path / "run"
     p = subprocess.Popen(
@@ -47,6 +48,7 @@ def test_diverging_run_records_time_and_reason(tmp_path):
     assert len(m) >= 1 and m["t"].iloc[-1] == res["info"]["t_fail"]
 
 
+@pytest.mark.slow   # default tier under 3 min on the 2-core machine (tiering of 2026-12-20)
 def test_neighbour_overflow_in_error_mode_stops_with_a_clear_message(tmp_path):
     res, _ = run_job(tmp_path, ["debug=tiny", "neighbors.capacity=4", "neighbors.on_overflow=error"])
     assert res["status"] == "failed" and "capacity is 4" in res["info"]["reason"]

@@ -140,7 +140,8 @@ def test_large_2d_layout():
     assert _finite(r) and _rel(r.gradient2, g) < 1e-3
 
 
-@pytest.mark.parametrize("reg", ["none", "adaptive_paper", pytest.param("tsvd", marks=pytest.mark.slow)])
+@pytest.mark.parametrize("reg", [pytest.param("none", marks=pytest.mark.slow), "adaptive_paper",
+                                 pytest.param("tsvd", marks=pytest.mark.slow)])
 def test_3d_disordered_box(reg):
     """A disordered periodic 3D box (14^3, eps = 0.5, k h = 0.54): finite, and the Laplacian
     error below 0.1 (the full inverse's is 6.5e-2, the paper's lambda 6.9e-2). TSVD is slow
