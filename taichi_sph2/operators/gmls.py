@@ -74,7 +74,7 @@ def gmls_gradient(x, V, nbr, count, domain, frames, H, order, shape, q_max=2.0):
 
     Raises ``ValueError`` if some particle has fewer weighted neighbours than unknowns, or a
     singular moment matrix (e.g. neighbours on one line): its fit is undetermined."""
-    import scipy.sparse as sp
+    from taichi_sph2.linalg.amg import pressure_csr
 
     if not 1 <= int(order) <= MAX_ORDER:
         raise ValueError(f"gmls order={order} must be in 1..{MAX_ORDER}")
@@ -83,7 +83,7 @@ def gmls_gradient(x, V, nbr, count, domain, frames, H, order, shape, q_max=2.0):
     exps = exponents(d, int(order))
     n = len(exps)
     cap = nbr.shape[1]
-    rows, cols, vals = [], [], []
+    coef = np.zeros((N, cap, d))        # c_ij on the neighbour lists (zero where w_ij = 0)
     cond_max, nmin = 0.0, np.inf
     batch = max(1, _BATCH_DOUBLES // max(1, cap * n))
     for lo in range(0, N, batch):
@@ -118,14 +118,7 @@ def gmls_gradient(x, V, nbr, count, domain, frames, H, order, shape, q_max=2.0):
         Y = np.linalg.solve(M, E)                               # (b, n, d)
         if frames is not None:
             Y = Y @ frames[idx]                                 # Y B_i: c = (Y B_i)^T p w / H
-        c = (Pw @ Y) / H                                        # (b, cap, d)
-        keep = w > 0
-        rows.append(np.broadcast_to(idx[:, None], keep.shape)[keep])
-        cols.append(j[keep])
-        vals.append(c[keep])                                    # (pairs, d)
-    rows, cols, vals = np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
-    G = []
-    for a in range(d):
-        Ga = sp.csr_matrix((vals[:, a], (rows, cols)), shape=(N, N))
-        G.append((Ga - sp.diags(np.asarray(Ga.sum(axis=1)).ravel())).tocsr())
+        coef[idx] = (Pw @ Y) / H                                # (b, cap, d); 0 where w = 0
+    # (G_a phi)_i = sum_j c_ij,a (phi_j - phi_i): the diagonal is minus the row sum
+    G = [pressure_csr(coef[..., a], -coef[..., a].sum(axis=1), nbr, count) for a in range(d)]
     return G, {"cond_max": cond_max, "neighbours_min": int(nmin)}
