@@ -54,8 +54,8 @@ def _spec_value(spec, rt, group, key):
     if group == "hyperviscosity":  # the hyperviscosity effect after the viscous predictor
         hv = spec.effects.get("hyperviscosity")
         if key == "name":
-            return "none" if hv is None else "sph2"
-        return 0.0 if hv is None else hv.get(key)
+            return "none" if hv is None else "sph2_8" if "nu8" in hv else "sph2"
+        return 0.0 if hv is None else hv.get(key, 0.0)   # the other option's key stays 0
     return getattr({"time": spec.time, "runtime": rt}.get(group, spec), key)
 
 
@@ -330,9 +330,9 @@ def test_orthogonal_projection_takes_a_gmls_divergence():
 
 
 def test_hyperviscosity_follows_the_viscous_predictor():
-    """hyperviscosity=sph2 puts one hyperviscosity effect right after the viscous predictor
-    (before the support's deformation tracker and the projection), with the group's nu4; bad
-    values name their key."""
+    """hyperviscosity=sph2 (sph2_8) puts one hyperviscosity effect right after the viscous
+    predictor (before the support's deformation tracker and the projection), with the group's
+    nu4 (nu8); bad values, and the other option's coefficient, name their key."""
     from taichi_sph2.config.build import build_spec
 
     spec, _ = build_spec(compose_cfg(["hyperviscosity=sph2", "hyperviscosity.nu4=3e-5",
@@ -343,11 +343,21 @@ def test_hyperviscosity_follows_the_viscous_predictor():
     assert names.index("hyperviscosity") < names.index("orthogonal_projection")
     assert spec.effects["hyperviscosity"] == {"nu4": 3e-5}
     assert "hyperviscosity" not in build_spec(compose_cfg([]))[0].effects
+    spec8, _ = build_spec(compose_cfg(["hyperviscosity=sph2_8", "support=deformation",
+                                       "projection=orthogonal"]))
+    assert list(spec8.effects) == names and spec8.effects["hyperviscosity"] == {"nu8": 2.2e-10}
     for bad, key in ((["hyperviscosity=sph2", "hyperviscosity.nu4=0"], "hyperviscosity.nu4"),
                      (["hyperviscosity.nu4=1e-5"], "hyperviscosity.nu4"),
                      (["hyperviscosity.name=explicit"], "hyperviscosity.name"),
                      (["+scene.effects.hyperviscosity.nu4=1e-5"], "hyperviscosity=sph2"),
                      (["hyperviscosity=sph2", "scene=taylor_green_kinematic"],
-                      "viscous predictor")):
+                      "viscous predictor"),
+                     (["hyperviscosity=sph2_8", "hyperviscosity.nu8=-1"], "hyperviscosity.nu8"),
+                     (["hyperviscosity=sph2", "hyperviscosity.nu8=1e-10"],
+                      "hyperviscosity.nu8=1e-10: hyperviscosity=sph2 takes nu4 "
+                      "(use hyperviscosity=sph2_8)"),
+                     (["hyperviscosity=sph2_8", "hyperviscosity.nu4=1e-5"],
+                      "hyperviscosity=sph2_8 takes nu8 (use hyperviscosity=sph2)"),
+                     (["hyperviscosity.nu8=1e-10"], "takes no coefficient")):
         with pytest.raises(ValueError, match=re.escape(key)):
             build_spec(compose_cfg(bad))

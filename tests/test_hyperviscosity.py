@@ -1,7 +1,8 @@
-"""The hyperviscosity effect (docs/isph.md §3.1): ``(V + c L^T V L) u** = V u*`` with ``L`` the
-SPH(2) Laplacian. Oracles: the V-adjoint symmetry and the energy inequality of the symmetric
-form on a disordered layout, exactness for linear fields (``L`` is exact for quadratics), the
-analytic decay factor ``1 / (1 + c k^4)`` of a Fourier mode on the lattice, and a run."""
+"""The hyperviscosity effect (docs/isph.md §3.1): ``(V + c (L^q)^T V L^q) u** = V u*`` with ``L``
+the SPH(2) Laplacian, ``q = 1`` (order 4) or 2 (order 8). Oracles: the V-adjoint symmetry and
+the energy inequality of the symmetric form on a disordered layout, exactness for linear fields
+(order 4) and quadratics (order 8; ``L`` is exact for quadratics), the analytic decay factor
+``1 / (1 + c k^(4q))`` of a Fourier mode on the lattice, scale selectivity, and a run."""
 
 import numpy as np
 import pytest
@@ -9,13 +10,29 @@ import pytest
 from helpers import run_job
 from test_projection import _jittered_ops
 from tolerances import (EXACT_REL, HV_LATTICE_RATE_REL, HV_MODE_KEPT_MIN, HV_NOISE_KEPT_MAX,
-                        HV_SECOND_ORDER_NOISE_KEPT_MIN, HV_SELF_ADJOINT_REL)
+                        HV_ORDER8_MODE_LOSS_RATIO_MAX, HV_SECOND_ORDER_NOISE_KEPT_MIN,
+                        HV_SELF_ADJOINT_REL)
 
 from taichi_sph2.effects.hyperviscosity import Hyperviscosity, smooth
 
 
 def _laplacian(ops):
     return Hyperviscosity().laplacian(ops)
+
+
+def _open_jittered_ops(n=14, seed=2):
+    """A disordered layout in an open domain (fields need not be periodic)."""
+    from taichi_sph2.operators.service import Operators
+    from taichi_sph2.particles.domain import Domain
+
+    rng = np.random.default_rng(seed)
+    g = (np.arange(n) + 0.5) / n
+    x = np.stack(np.meshgrid(g, g, indexing="ij"), -1).reshape(-1, 2)
+    x = x + rng.uniform(-0.3, 0.3, x.shape) / n
+    ops = Operators(2, "wendland_c2", "none", {}, 1.5 / n, 1 / n, Domain.from_box(2, None))
+    V = np.full(len(x), 1 / n**2)
+    ops.update(x, V)
+    return ops, V, x
 
 
 def _vdot(V, a, b):
@@ -45,18 +62,7 @@ def test_smoothing_is_v_self_adjoint_and_never_adds_energy():
 def test_linear_fields_pass_unchanged_on_a_disordered_layout():
     """The SPH(2) Laplacian of a linear field is zero on any layout, so the smoothing keeps it
     (open domain: the field need not be periodic)."""
-    from taichi_sph2.operators.service import Operators
-    from taichi_sph2.particles.domain import Domain
-
-    n = 14
-    rng = np.random.default_rng(2)
-    g = (np.arange(n) + 0.5) / n
-    x = np.stack(np.meshgrid(g, g, indexing="ij"), -1).reshape(-1, 2)
-    x = x + rng.uniform(-0.3, 0.3, x.shape) / n
-    dom = Domain.from_box(2, None)
-    ops = Operators(2, "wendland_c2", "none", {}, 1.5 / n, 1 / n, dom)
-    V = np.full(len(x), 1 / n**2)
-    ops.update(x, V)
+    ops, V, x = _open_jittered_ops()
     L = _laplacian(ops)
     u = np.stack([0.3 + 2.0 * x[:, 0] - x[:, 1], -1.0 + 0.5 * x[:, 0] + 4.0 * x[:, 1]], 1)
     Su, _, ok = smooth(L, V, u, 1.0 / np.abs(L.diagonal()).mean() ** 2)
@@ -65,17 +71,45 @@ def test_linear_fields_pass_unchanged_on_a_disordered_layout():
     assert np.abs(Su - u).max() <= EXACT_REL * np.abs(u).max()
 
 
-def test_lattice_mode_decays_at_nu4_k4():
-    """On the periodic lattice ``L^T V L = V grad^4`` to the Laplacian's truncation error: the
-    mode sin(2 pi x) keeps 1 / (1 + c k^4) of itself."""
+def test_order_8_keeps_quadratics_and_order_4_does_not():
+    """``L`` maps a quadratic to a constant on any layout and a constant to zero, so the
+    order-8 operator ``L L`` annihilates quadratics: the smoothing keeps them to round-off. The
+    order-4 one with the same strength moves them (measured 1e-3 of their size)."""
+    ops, V, x = _open_jittered_ops()
+    u = np.stack([0.3 + 2.0 * x[:, 0] ** 2 - x[:, 0] * x[:, 1],
+                  -1.0 + 0.5 * x[:, 1] ** 2 + 4.0 * x[:, 0]], 1)
+    L4 = Hyperviscosity(nu4=1.0).operator(ops)
+    L8 = Hyperviscosity(nu8=1.0).operator(ops)
+    assert Hyperviscosity(nu8=1.0).order == 8 and Hyperviscosity().order == 4
+    S8, _, ok8 = smooth(L8, V, u, 1.0 / np.abs(L8.diagonal()).mean() ** 2)
+    S4, _, ok4 = smooth(L4, V, u, 1.0 / np.abs(L4.diagonal()).mean() ** 2)
+    assert ok8 and ok4
+    assert np.abs(S8 - u).max() <= EXACT_REL * np.abs(u).max()
+    assert np.abs(S4 - u).max() > 1e3 * EXACT_REL * np.abs(u).max()
+
+
+def test_the_coefficient_names_its_order():
+    """``nu4`` or ``nu8``, not both; each must be positive, and the message names the key."""
+    with pytest.raises(ValueError, match="not both"):
+        Hyperviscosity(nu4=1e-5, nu8=1e-10)
+    with pytest.raises(ValueError, match=r"hyperviscosity\.nu8=0\.0 must be > 0 \[m\^8/s\]"):
+        Hyperviscosity(nu8=0.0)
+    with pytest.raises(ValueError, match=r"hyperviscosity\.nu4=-1\.0 must be > 0 \[m\^4/s\]"):
+        Hyperviscosity(nu4=-1.0)
+
+
+@pytest.mark.parametrize("power", [1, 2])
+def test_lattice_mode_decays_at_nu_k_to_the_order(power):
+    """On the periodic lattice ``(L^q)^T V L^q = V grad^(4q)`` to the Laplacian's truncation
+    error: the mode sin(2 pi x) keeps 1 / (1 + c k^(4q)) of itself (order 4 and order 8)."""
     ops, V = _jittered_ops(n=32, jitter=0.0)
-    L = _laplacian(ops)
+    L = Hyperviscosity(**({"nu4": 1.0} if power == 1 else {"nu8": 1.0})).operator(ops)
     k = 2 * np.pi
     u = np.sin(k * ops.x[:, 0])[:, None]
-    c = 0.5 / k**4
+    c = 0.5 / k ** (4 * power)
     Su, _, ok = smooth(L, V, u, c)
     kept = float(Su[:, 0] @ u[:, 0] / (u[:, 0] @ u[:, 0]))
-    rate = (1.0 / kept - 1.0) / (c * k**4)
+    rate = (1.0 / kept - 1.0) / (c * k ** (4 * power))
     assert ok and abs(rate - 1.0) <= HV_LATTICE_RATE_REL
 
 
@@ -108,17 +142,43 @@ def test_particle_noise_is_damped_and_the_flow_kept():
     assert kept2 >= HV_SECOND_ORDER_NOISE_KEPT_MIN
 
 
+def test_order_8_damps_the_noise_as_much_and_spares_the_flow():
+    """At c8 |k|^8 = 1e-6 the order-8 smoothing damps random particle noise on the jittered
+    layout as much as the order-4 one at c4 |k|^4 = 1e-3 (measured 0.503 of its norm kept by
+    both), while the smooth mode loses 1e-6 of its norm instead of 1e-3: the flow pays ~1000x
+    less for the same damping of the noise."""
+    ops, V = _jittered_ops(n=32, jitter=0.3)
+    k = 2 * np.pi
+    x = ops.x
+    mode = np.stack([np.sin(k * x[:, 0]) * np.cos(k * x[:, 1]),
+                     -np.cos(k * x[:, 0]) * np.sin(k * x[:, 1])], 1)
+    noise = np.random.default_rng(4).standard_normal(mode.shape)
+
+    def kept(hv, c, u):
+        Su, _, ok = smooth(hv.operator(ops), V, u, c)
+        assert ok
+        return (_vdot(V, Su, Su) / _vdot(V, u, u)) ** 0.5
+
+    k2 = 2 * k**2   # |k|^2 of the 2D mode
+    h4, h8 = Hyperviscosity(nu4=1.0), Hyperviscosity(nu8=1.0)
+    c4, c8 = 1e-3 / k2**2, 1e-6 / k2**4
+    assert kept(h8, c8, noise) <= HV_NOISE_KEPT_MAX
+    loss4, loss8 = 1.0 - kept(h4, c4, mode), 1.0 - kept(h8, c8, mode)
+    assert loss8 <= HV_ORDER8_MODE_LOSS_RATIO_MAX * loss4
+
+
 @pytest.mark.slow
-def test_hyperviscosity_run_is_ok_and_dissipative(tmp_path):
-    """The tiny Taylor-Green run with hyperviscosity, the deformation support and the
-    orthogonal projection ends ok; every solve converged, no step of the smoothing added
+@pytest.mark.parametrize("option", ["sph2", "sph2_8"])
+def test_hyperviscosity_run_is_ok_and_dissipative(tmp_path, option):
+    """The tiny Taylor-Green run with hyperviscosity (order 4 or 8), the deformation support and
+    the orthogonal projection ends ok; every solve converged, no step of the smoothing added
     energy and the kinetic energy never rose between metrics rows."""
     import json
 
     import pandas as pd
 
     out = tmp_path / "run"
-    res, _ = run_job(out, ["debug=tiny", "hyperviscosity=sph2", "support=deformation",
+    res, _ = run_job(out, ["debug=tiny", f"hyperviscosity={option}", "support=deformation",
                            "projection=orthogonal"])
     assert res["status"] == "ok"
     names = [e["name"] for e in json.loads((out / "pipeline.json").read_text())["pipeline"]]

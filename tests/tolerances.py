@@ -135,9 +135,10 @@ ORTHOGONAL_GRADIENT_KEPT_MAX = 0.5
 #: non-symmetric form (I + c L L)^-1 is off by 3.5e-5 on the same jittered layout.
 HV_SELF_ADJOINT_REL = 1e-8
 
-#: Decay rate of sin(2 pi x) on the 32^2 lattice against c k^4: off by the square of the SPH(2)
-#: Laplacian's truncation error (measured 0.46 % for L, 0.9 % for the rate); 3 % tells it from
-#: a wrong power of k or a missing volume (off by factors).
+#: Decay rate of sin(2 pi x) on the 32^2 lattice against c k^4 (c k^8 for order 8): off by the
+#: square of the SPH(2) Laplacian's truncation error (measured 0.46 % for L, 0.9 % for the
+#: order-4 rate, 1.8 % for the order-8 one, L entering four times); 3 % tells it from a wrong
+#: power of k or a missing volume (off by factors).
 HV_LATTICE_RATE_REL = 3e-2
 
 #: Scale selectivity at c |k|^4 = 1e-3 on the jittered 32^2 layout: the smooth mode keeps
@@ -147,6 +148,10 @@ HV_LATTICE_RATE_REL = 3e-2
 HV_MODE_KEPT_MIN = 0.998
 HV_NOISE_KEPT_MAX = 0.6
 HV_SECOND_ORDER_NOISE_KEPT_MIN = 0.9
+#: Order 8 against order 4 at the same damping of that noise (c8 |k|^8 = 1e-6 keeps 0.503 of
+#: it): the smooth mode's loss is 1.02e-6 against 9.6e-4 (ratio 1.1e-3); bar 1e-2. Order 8 with
+#: L in place of L L would lose as much as order 4 (ratio ~1).
+HV_ORDER8_MODE_LOSS_RATIO_MAX = 1e-2
 
 #: The mimetic pair of scripts/projection_pair_study.py: LSMR stopped at atol = btol = 1e-14 on
 #: its least-squares conditions; on the 16 x 16 jittered periodic layout the relative residual

@@ -189,29 +189,36 @@ def _projection(cfg: DictConfig, effects: dict) -> None:
     effects.update(items)
 
 
-HYPERVISCOSITIES = ("none", "sph2")
+HYPERVISCOSITIES = ("none", "sph2", "sph2_8")
+#: each hyperviscosity option's coefficient key (docs/isph.md §3.1)
+_HV_KEYS = {"sph2": "nu4", "sph2_8": "nu8"}
 
 
 def _hyperviscosity(cfg: DictConfig, effects: dict) -> None:
-    """``hyperviscosity=sph2`` puts the ``hyperviscosity`` effect (docs/isph.md §3.1) right
-    after the scene's viscous predictor, whose ``u*`` it smooths before the projection."""
+    """``hyperviscosity=sph2`` (order 4) or ``sph2_8`` (order 8) puts the ``hyperviscosity``
+    effect (docs/isph.md §3.1) right after the scene's viscous predictor, whose ``u*`` it
+    smooths before the projection."""
     hv = cfg.hyperviscosity
     if hv.name not in HYPERVISCOSITIES:
         raise ValueError(f"hyperviscosity.name={hv.name!r} is not one of {list(HYPERVISCOSITIES)}")
+    own = _HV_KEYS.get(hv.name)
+    for key in _HV_KEYS.values():
+        if key != own and hv[key] != 0.0:
+            takes = f"takes {own}" if own else "takes no coefficient"
+            uses = next(n for n, k in _HV_KEYS.items() if k == key)
+            raise ValueError(f"hyperviscosity.{key}={hv[key]}: hyperviscosity={hv.name} {takes} "
+                             f"(use hyperviscosity={uses})")
     if hv.name == "none":
         if "hyperviscosity" in effects:  # it would run where the dict puts it, after the step
             raise ValueError("scene.effects.hyperviscosity: choose it with hyperviscosity=sph2 "
-                             "(hyperviscosity.nu4=...), which places it after the viscous "
-                             "predictor")
-        if hv.nu4 != 0.0:
-            raise ValueError(f"hyperviscosity.nu4={hv.nu4}: hyperviscosity=none takes no nu4 "
-                             "(use hyperviscosity=sph2)")
+                             "(hyperviscosity.nu4=...) or sph2_8 (hyperviscosity.nu8=...), which "
+                             "places it after the viscous predictor")
         return
-    _positive("hyperviscosity.nu4", hv.nu4)
+    _positive(f"hyperviscosity.{own}", hv[own])
     if "viscosity" not in effects:
         raise ValueError(f"hyperviscosity={hv.name}: scene {cfg.scene.name!r} has no viscous "
                          "predictor (scene.effects.viscosity) to follow")
-    kw = {"nu4": float(hv.nu4)} | dict(effects.get("hyperviscosity") or {})
+    kw = {own: float(hv[own])} | dict(effects.get("hyperviscosity") or {})
     items = [(e, p) for e, p in effects.items() if e != "hyperviscosity"]
     at = next(k + 1 for k, (e, _) in enumerate(items) if e == "viscosity")
     items.insert(at, ("hyperviscosity", kw))

@@ -100,11 +100,14 @@ class ProjectionConf:
 
 @dataclass
 class HyperviscosityConf:
-    """``hyperviscosity=``: numerical fourth-order dissipation of the predictor (effect
-    ``hyperviscosity``, docs/isph.md §3.1)."""
+    """``hyperviscosity=``: numerical fourth- or eighth-order dissipation of the predictor
+    (effect ``hyperviscosity``, docs/isph.md §3.1)."""
 
-    name: str = "none"  # none | sph2: (V + dt nu4 L^T V L) u** = V u*, L the SPH(2) Laplacian
-    nu4: float = 0.0  # [m^4/s] its coefficient (sph2 only)
+    # none | sph2: (V + dt nu4 L^T V L) u** = V u*, L the SPH(2) Laplacian
+    #      | sph2_8: (V + dt nu8 (L L)^T V L L) u** = V u*
+    name: str = "none"
+    nu4: float = 0.0  # [m^4/s] sph2's coefficient (sph2 only)
+    nu8: float = 0.0  # [m^8/s] sph2_8's coefficient (sph2_8 only)
 
 
 @dataclass

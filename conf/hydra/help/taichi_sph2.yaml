@@ -45,8 +45,9 @@ template: |
                  orthogonal (the nearest field the SPH(2) divergence calls divergence-free;
                  projection.solver=cg (default) or direct; projection.divergence=gmls: a
                  higher-order divergence, projection.gmls_order, projection.gmls_support)
-    hyperviscosity  numerical fourth-order dissipation after the viscous predictor: none
-                 (default), sph2 ((V + dt nu4 L^T V L) u** = V u*, hyperviscosity.nu4)
+    hyperviscosity  numerical dissipation after the viscous predictor: none (default), sph2
+                 (order 4: (V + dt nu4 L^T V L) u** = V u*, hyperviscosity.nu4), sph2_8
+                 (order 8: L L in place of L, hyperviscosity.nu8)
     time         time step: fixed (default, dt = 1e-3 s), cfl
     output       metrics cadence, output times, snapshot formats (npz, vtu, xdmf) and
                  cadence, checkpoints: default
