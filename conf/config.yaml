@@ -1,9 +1,11 @@
 # Primary config of `python -m taichi_sph2`. Groups mirror the code (scene/ declares its
 # effects, regularizer/, kernel/, support/, projection/, hyperviscosity/, time/, output/,
-# runtime/, neighbors/); experiment/, sweep/ and debug/ are optional overlays.
+# runtime/, neighbors/); experiment/, sweep/ and debug/ are optional overlays. support,
+# projection and hyperviscosity below are every scene's defaults; scene=taylor_green (the
+# default scene) overrides them with the scheme that carries its dynamic run (docs/isph.md §1.4),
+# and a command-line choice overrides both.
 defaults:
   - _self_        # first: an experiment's own `study:` (and any group) overrides the values below
-  - scene: taylor_green
   - regularizer: none
   - kernel: wendland_c2
   - time: fixed
@@ -13,6 +15,7 @@ defaults:
   - support: fixed
   - projection: approximate
   - hyperviscosity: none
+  - scene: taylor_green   # after the scheme's groups: the Taylor-Green scene chooses its own scheme
   - objective: default
   - experiment: null
   - sweep: null

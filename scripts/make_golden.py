@@ -38,12 +38,18 @@ FIELDS = ("gradient1", "gradient2", "hessian", "laplacian", "laplacian_ni", "con
           "lam_fields", "dH", "flags", "n_neighbors", "M")
 
 
+#: scene=taylor_green chooses its own scheme (conf/scene/taylor_green.yaml); its golden outputs
+#: are those of the paper's scheme, pinned here, which they were written with
+PINNED = {"taylor_green": ["support=fixed", "projection=approximate", "hyperviscosity=none"]}
+
+
 def run_metrics(scene: str, reg: str) -> pd.DataFrame:
     """metrics.csv of a debug=tiny run, without the timing columns."""
     from helpers import run_job
 
     with tempfile.TemporaryDirectory() as d:
-        result, m = run_job(Path(d) / "run", [f"scene={scene}", f"regularizer={reg}", "debug=tiny"])
+        result, m = run_job(Path(d) / "run", [f"scene={scene}", f"regularizer={reg}", "debug=tiny",
+                                              *PINNED.get(scene, [])])
     assert result["status"] == "ok", (scene, reg, result["info"])
     return m[[c for c in m.columns if not c.startswith("wall_")]]
 

@@ -180,7 +180,7 @@ def test_scene_without_walls_allocates_nothing_for_them():
     from taichi_sph2.config.build import build_spec
     from taichi_sph2.scenes.runner import build
 
-    spec, _ = build_spec(compose_cfg(["debug=tiny"]))  # taylor_green
+    spec, _ = build_spec(compose_cfg(["debug=tiny", "projection=approximate"]))  # taylor_green
     sc, state, pipeline, ctx = build(spec)
     pipeline.run(state, ctx)
     assert "u_wall" not in state.allocated() and np.all(state["kind"] == FLUID)

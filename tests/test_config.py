@@ -63,10 +63,16 @@ def _spec_value(spec, rt, group, key):
                                    "neighbors", "support", "projection", "hyperviscosity"])
 def test_every_option_composes_and_validates(group):
     """Each option file composes, validates, and every value it sets reaches the run spec."""
+    # scene=taylor_green picks the orthogonal projection, which replaces the PPE effects its file
+    # lists; with the approximate projection every effect of every scene file stays as listed
+    extra = ["projection=approximate"] if group == "scene" else []
     for option in _options(group):
-        spec, rt = build_spec(compose_cfg([f"{group}={option}"]))
-        own = OmegaConf.to_container(OmegaConf.load(Path(CONF) / group / f"{option}.yaml"))
+        spec, rt = build_spec(compose_cfg([f"{group}={option}", *extra]))
+        path = Path(CONF) / group / f"{option}.yaml"
+        own = OmegaConf.to_container(OmegaConf.load(path))
         own.pop("defaults", None)
+        if path.read_text().startswith("# @package _global_"):   # scene=taylor_green: global,
+            own = own[group]                                    # its own keys under scene:
         assert own, option
         for key, value in own.items():
             _expect(value, _spec_value(spec, rt, group, key), f"{group}={option}: {key}")
@@ -236,6 +242,8 @@ def test_bad_override_names_the_key_and_writes_nothing(tmp_path, override, key):
     args = [override, f"hydra.run.dir={tmp_path}/run"]
     if override.startswith("regularizer.lam"):
         args.insert(0, "regularizer=fixed")
+    if override.startswith("projection."):   # the approximate projection's PPE takes none of these
+        args.insert(0, "projection=approximate")
     out = _cli(args, cwd=tmp_path)
     assert out.returncode != 0
     assert key in out.stderr
@@ -342,14 +350,16 @@ def test_hyperviscosity_follows_the_viscous_predictor():
     assert names.index("hyperviscosity") == names.index("viscosity") + 1
     assert names.index("hyperviscosity") < names.index("orthogonal_projection")
     assert spec.effects["hyperviscosity"] == {"nu4": 3e-5}
-    assert "hyperviscosity" not in build_spec(compose_cfg([]))[0].effects
+    assert "hyperviscosity" not in build_spec(compose_cfg(["scene=cavity"]))[0].effects
+    assert build_spec(compose_cfg([]))[0].effects["hyperviscosity"] == {"nu8": 2.2e-10}
     spec8, _ = build_spec(compose_cfg(["hyperviscosity=sph2_8", "support=deformation",
                                        "projection=orthogonal"]))
     assert list(spec8.effects) == names and spec8.effects["hyperviscosity"] == {"nu8": 2.2e-10}
     for bad, key in ((["hyperviscosity=sph2", "hyperviscosity.nu4=0"], "hyperviscosity.nu4"),
-                     (["hyperviscosity.nu4=1e-5"], "hyperviscosity.nu4"),
+                     (["hyperviscosity=none", "hyperviscosity.nu4=1e-5"], "hyperviscosity.nu4"),
                      (["hyperviscosity.name=explicit"], "hyperviscosity.name"),
-                     (["+scene.effects.hyperviscosity.nu4=1e-5"], "hyperviscosity=sph2"),
+                     (["hyperviscosity=none", "+scene.effects.hyperviscosity.nu4=1e-5"],
+                      "hyperviscosity=sph2"),
                      (["hyperviscosity=sph2", "scene=taylor_green_kinematic"],
                       "viscous predictor"),
                      (["hyperviscosity=sph2_8", "hyperviscosity.nu8=-1"], "hyperviscosity.nu8"),
@@ -358,6 +368,6 @@ def test_hyperviscosity_follows_the_viscous_predictor():
                       "(use hyperviscosity=sph2_8)"),
                      (["hyperviscosity=sph2_8", "hyperviscosity.nu4=1e-5"],
                       "hyperviscosity=sph2_8 takes nu8 (use hyperviscosity=sph2)"),
-                     (["hyperviscosity.nu8=1e-10"], "takes no coefficient")):
+                     (["hyperviscosity=none", "hyperviscosity.nu8=1e-10"], "takes no coefficient")):
         with pytest.raises(ValueError, match=re.escape(key)):
             build_spec(compose_cfg(bad))

@@ -229,7 +229,8 @@ def test_the_ppe_and_the_smoothing_share_one_laplacian_per_layout(tmp_path, clip
     with mock.patch.object(pp.PressureMatrix, "__init__", init), \
          mock.patch.object(Operators, "update", update):
         res, m = run_job(tmp_path / "run", [
-            "debug=tiny", "hyperviscosity=sph2", "scene.t_end=0.01",
+            "debug=tiny", "hyperviscosity=sph2", "scene.t_end=0.01", "support=fixed",
+            "projection=approximate",
             f"+scene.effects.pressure_projection.clip_negative={clip}"])
     assert res["status"] == "ok" and m.hv_converged.all() and m.ppe_converged.all()
     assert len(layouts) >= 2 and len(matrices) == 1

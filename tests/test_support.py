@@ -174,10 +174,12 @@ def test_framed_support_refuses_isotropic_only_effects():
         build_spec(compose_cfg(["support.name=ellipse"]))
     with pytest.raises(ValueError, match="support.max_stretch"):
         build_spec(compose_cfg(["support=deformation", "support.max_stretch=0.5"]))
-    spec, _ = build_spec(compose_cfg(["support=deformation"]))
+    spec, _ = build_spec(compose_cfg(["support=deformation", "hyperviscosity=none"]))
     names = list(spec.effects)
     assert names.index("deformation") == names.index("viscosity") + 1
-    spec, _ = build_spec(compose_cfg([]))
+    spec, _ = build_spec(compose_cfg(["support=fixed"]))
+    assert "deformation" not in spec.effects and spec.support == ("fixed", {})
+    spec, _ = build_spec(compose_cfg(["scene=taylor_green_shifted"]))   # every scene's default
     assert "deformation" not in spec.effects and spec.support == ("fixed", {})
 
 

@@ -4,8 +4,12 @@
 # (docs/results.md, "Support and projection variants"). To t = 2 s or to each run's breakdown.
 #   python -m taichi_sph2 experiment=dynamic_support
 #   python -m taichi_sph2 experiment=dynamic_support scene.dx=0.025
+# Pinned to the approximate projection without hyperviscosity (the
+# comparison of docs/results_dynamic_support.md §2).
 defaults:
   - override /scene: taylor_green
+  - override /projection: approximate
+  - override /hyperviscosity: none
 study: dynamic_support
 scene:
   t_end: 2.0

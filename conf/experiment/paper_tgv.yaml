@@ -2,8 +2,13 @@
 # The paper's experiment (seed §3): dynamic ISPH Taylor-Green vortex for every regularizer
 # of its comparison: the full inverse, the fixed-lambda sweep 1e-6..1e-1, the adaptive
 # Bayesian lambda and the Kalman history.  python -m taichi_sph2 experiment=paper_tgv
+# Pinned to the paper's scheme (fixed support, approximate projection, no
+# hyperviscosity), so that its breakdown near t = 0.26 s stays reproducible.
 defaults:
   - override /scene: taylor_green
+  - override /support: fixed
+  - override /projection: approximate
+  - override /hyperviscosity: none
 study: paper_tgv
 hydra:
   mode: MULTIRUN

@@ -5,8 +5,11 @@ header: |
   taichi_sph2: higher-order SPH (SPH(2)) with regularized moment-matrix inverses.
 
   Runs one scene (by default the paper's dynamic Taylor-Green vortex: periodic [-1,1]^2,
-  U = 1 m/s, nu = 1e-3 m^2/s, dx = 0.05 m, no shifting, unregularized full inverse) and writes
-  runs/<scene>/<timestamp>/ with metrics.csv, snapshots/, pipeline.json and result.json.
+  U = 1 m/s, nu = 1e-3 m^2/s, dx = 0.05 m, no shifting, unregularized full inverse, to t = 1 s,
+  with the scheme that carries it past the layout's geometric limit: support=deformation,
+  projection=orthogonal_gmls, hyperviscosity=sph2_8) and writes runs/<scene>/<timestamp>/ with
+  metrics.csv, snapshots/, pipeline.json and result.json. The paper's own scheme, which breaks
+  down at t = 0.26 s: support=fixed projection=approximate hyperviscosity=none.
   Report on run directories with `taichi-sph2-report DIR` (or `python -m analysis report DIR`
   from a checkout).
   Exit code: 0 ok, 1 failed, 2 invalid config or reused run dir, 3 diverged, 130 interrupted;
@@ -18,6 +21,7 @@ footer: |
     python -m taichi_sph2 -m regularizer=none,fixed,adaptive_paper,adaptive
     python -m taichi_sph2 -m regularizer=fixed regularizer.lam=1e-6,1e-4,1e-2
     python -m taichi_sph2 experiment=paper_tgv               # the paper's comparison (sweep)
+    python -m taichi_sph2 support=fixed projection=approximate hyperviscosity=none  # its scheme
     python -m taichi_sph2 scene=static_disorder scene.eps=0.5 debug=tiny
     python -m taichi_sph2 scene=cavity scene.re=100 time=cfl  # lid-driven cavity vs Ghia
     python -m taichi_sph2 --cfg job                          # print the composed config
@@ -37,6 +41,8 @@ template: |
                  conditioning_tau0.25, hybrid
     kernel       smoothing kernel and h/dx: wendland_c2 (default), wendland_c4,
                  cubic_spline, quintic_spline
+    (support, projection and hyperviscosity: scene=taylor_green chooses deformation,
+     orthogonal_gmls and sph2_8; every other scene the defaults named below)
     support      each particle's kernel support: fixed (default, radius 2h), deformation
                  (an ellipse from the tracked stretch), layout (an ellipse that keeps
                  M close to the lattice's H0)
@@ -44,7 +50,8 @@ template: |
                  Laplacian), exact (K = D G, the step's own divergence of its gradient),
                  orthogonal (the nearest field the SPH(2) divergence calls divergence-free;
                  projection.solver=cg (default) or direct; projection.divergence=gmls: a
-                 higher-order divergence, projection.gmls_order, projection.gmls_support)
+                 higher-order divergence, projection.gmls_order, projection.gmls_support),
+                 orthogonal_gmls (orthogonal with projection.divergence=gmls)
     hyperviscosity  numerical dissipation after the viscous predictor: none (default), sph2
                  (order 4: (V + dt nu4 L^T V L) u** = V u*, hyperviscosity.nu4), sph2_8
                  (order 8: L L in place of L, hyperviscosity.nu8)
