@@ -83,8 +83,9 @@ def _blown_up(row: dict) -> dict:
 def ours(name, spec, out: Path, k: int) -> dict:
     n, extra = spec
     load = os.getloadavg()[0]
+    hv = [] if any(e.startswith("hyperviscosity=") for e in extra) else ["hyperviscosity=none"]
     res, m, cost = run_ours(out / f"ours_{k}", ["support=deformation", "projection=orthogonal",
-                                                f"scene.t_end={TIMES[-1]}", *extra], threads=1)
+                                                f"scene.t_end={TIMES[-1]}", *hv, *extra], threads=1)
     row = {"code": "taichi_sph2", "variant": name, "N": n, "load": load,
            "cost_s_per_s": cost, "status": res["status"]}
     for T in TIMES:  # linear between metrics rows (a CFL step need not land on T)

@@ -52,7 +52,8 @@ def measure(N, args):
     dx = 2.0 / np.sqrt(N)
     with initialize_config_dir(version_base="1.3", config_dir=CONF):
         cfg = compose("config", overrides=[f"scene={args.scene}", f"scene.dx={dx}",
-                                           "output.metrics_every=1e3"])
+                                           "output.metrics_every=1e3",  # the approximate PPE:
+                                           "support=fixed", "projection=approximate", "hyperviscosity=none"])
     spec, rt = build_spec(cfg)
     sc, state, pipe, ctx = runner.build(spec)
     eff = next(e for e in pipe.effects if e.name == "pressure_projection")

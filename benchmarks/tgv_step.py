@@ -23,11 +23,17 @@ from taichi_sph2.scenes import runner
 CONF = str(__import__("pathlib").Path(__file__).resolve().parents[1] / "conf")
 
 
+#: the scheme this benchmark measures unless a variant's overrides name another
+PAPER_SCHEME = ("support=fixed", "projection=approximate", "hyperviscosity=none")
+
+
 def measure(scene, dx, steps, reg, sample_every=10, extra=()):
     with initialize_config_dir(version_base="1.3", config_dir=CONF):
+        # the paper's scheme unless extra says otherwise (scene=taylor_green chooses its own)
+        pinned = [o for o in PAPER_SCHEME if o.split("=")[0] not in {e.split("=")[0] for e in extra}]
         cfg = compose("config", overrides=[f"scene={scene}", f"scene.dx={dx}",
                                            f"regularizer={reg}", "output.metrics_every=1e-3",
-                                           *extra])
+                                           *pinned, *extra])
     spec, rt = build_spec(cfg)
     sc, state, pipe, ctx = runner.build(spec)
     iters = []
