@@ -47,7 +47,9 @@ def runs(dirs):
                 proj += (f" (GMLS {c.get('gmls_order') or 4}, "
                          f"support {c.get('gmls_support') or 1.5:g})")
             hv = cfg.get("hyperviscosity", {})
-            if hv.get("name", "none") != "none":   # docs/isph.md §3.1
+            if hv.get("name", "none") == "sph2_8":   # docs/isph.md §3.2
+                proj += f" + hyperviscosity order 8, {hv['nu8']:g}"
+            elif hv.get("name", "none") != "none":   # docs/isph.md §3.1
                 proj += f" + hyperviscosity {hv['nu4']:g}"
             out.append(dict(support=cfg.get("support", {}).get("name", "fixed"),
                             projection=proj,
