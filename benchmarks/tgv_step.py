@@ -30,7 +30,8 @@ PAPER_SCHEME = ("support=fixed", "projection=approximate", "hyperviscosity=none"
 def measure(scene, dx, steps, reg, sample_every=10, extra=()):
     with initialize_config_dir(version_base="1.3", config_dir=CONF):
         # the paper's scheme unless extra says otherwise (scene=taylor_green chooses its own)
-        pinned = [o for o in PAPER_SCHEME if o.split("=")[0] not in {e.split("=")[0] for e in extra}]
+        named = {e.split("=")[0].split(".")[0] for e in extra}   # a group or one of its keys
+        pinned = [o for o in PAPER_SCHEME if o.split("=")[0] not in named]
         cfg = compose("config", overrides=[f"scene={scene}", f"scene.dx={dx}",
                                            f"regularizer={reg}", "output.metrics_every=1e-3",
                                            *pinned, *extra])

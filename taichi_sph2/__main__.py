@@ -1,8 +1,10 @@
 """``python -m taichi_sph2 [overrides]`` (or ``taichi-sph2``): the Hydra entry point.
 
 Default: the paper's experiment, the dynamic ISPH Taylor-Green vortex with the unregularized
-full inverse (docs/metrics.md). Examples::
+full inverse (docs/metrics.md), to t = 1 s, with the scheme the scene chooses (support frames,
+the GMLS orthogonal projection, the order-8 hyperviscosity; docs/isph.md §1.4). Examples::
 
+    python -m taichi_sph2 support=fixed projection=approximate hyperviscosity=none  # the paper's scheme
     python -m taichi_sph2 regularizer=adaptive                      # the automatic rule (kalman)
     python -m taichi_sph2 regularizer=adaptive regularizer.rule=paper  # seed eq. (9)
     python -m taichi_sph2 -m regularizer=none,fixed,adaptive_paper,kalman

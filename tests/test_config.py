@@ -337,6 +337,29 @@ def test_orthogonal_projection_takes_a_gmls_divergence():
             build_spec(compose_cfg(["projection=orthogonal", *bad]))
 
 
+def test_taylor_green_chooses_its_scheme_and_the_command_line_wins():
+    """scene=taylor_green (the default) runs with the support frames, the orthogonal projection
+    onto the GMLS divergence and the order-8 hyperviscosity; every other scene keeps the
+    groups' defaults; a command-line choice overrides the scene's, and paper_tgv pins the
+    paper's scheme (docs/isph.md §1.4)."""
+    from taichi_sph2.config.build import build_spec
+
+    spec, _ = build_spec(compose_cfg([]))
+    assert spec.scene == "taylor_green" and spec.support[0] == "deformation"
+    assert spec.effects["orthogonal_projection"]["divergence"] == "gmls"
+    assert "pressure_projection" not in spec.effects and "nu8" in spec.effects["hyperviscosity"]
+    for other in ("taylor_green_shifted", "cavity", "taylor_green_kinematic"):
+        cfg = compose_cfg([f"scene={other}"])
+        assert (cfg.support.name, cfg.projection.name, cfg.hyperviscosity.name) == (
+            "fixed", "approximate", "none"), other
+    for ov in (["support=fixed", "projection=approximate", "hyperviscosity=none"],
+               ["experiment=paper_tgv"]):
+        cfg = compose_cfg(ov)
+        assert (cfg.support.name, cfg.projection.name, cfg.hyperviscosity.name) == (
+            "fixed", "approximate", "none"), ov
+        assert "pressure_projection" in build_spec(cfg)[0].effects
+
+
 def test_hyperviscosity_follows_the_viscous_predictor():
     """hyperviscosity=sph2 (sph2_8) puts one hyperviscosity effect right after the viscous
     predictor (before the support's deformation tracker and the projection), with the group's

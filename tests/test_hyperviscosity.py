@@ -9,8 +9,8 @@ import pytest
 
 from helpers import run_job
 from test_projection import _jittered_ops
-from tolerances import (EXACT_REL, HV_LATTICE_RATE_REL, HV_MODE_KEPT_MIN, HV_NOISE_KEPT_MAX,
-                        HV_ORDER8_MODE_LOSS_RATIO_MAX, HV_SECOND_ORDER_NOISE_KEPT_MIN,
+from tolerances import (EXACT_REL, HV_EQUAL_NOISE_KEPT_ABS, HV_LATTICE_RATE_REL,
+                        HV_MODE_KEPT_MIN, HV_NOISE_KEPT_MAX, HV_ORDER8_MODE_LOSS_RATIO_MAX, HV_SECOND_ORDER_NOISE_KEPT_MIN,
                         HV_SELF_ADJOINT_REL)
 
 from taichi_sph2.effects.hyperviscosity import Hyperviscosity, smooth
@@ -162,7 +162,8 @@ def test_order_8_damps_the_noise_as_much_and_spares_the_flow():
     k2 = 2 * k**2   # |k|^2 of the 2D mode
     h4, h8 = Hyperviscosity(nu4=1.0), Hyperviscosity(nu8=1.0)
     c4, c8 = 1e-3 / k2**2, 1e-6 / k2**4
-    assert kept(h8, c8, noise) <= HV_NOISE_KEPT_MAX
+    noise8, noise4 = kept(h8, c8, noise), kept(h4, c4, noise)
+    assert noise8 <= HV_NOISE_KEPT_MAX and abs(noise8 - noise4) <= HV_EQUAL_NOISE_KEPT_ABS
     loss4, loss8 = 1.0 - kept(h4, c4, mode), 1.0 - kept(h8, c8, mode)
     assert loss8 <= HV_ORDER8_MODE_LOSS_RATIO_MAX * loss4
 
@@ -189,14 +190,15 @@ def test_hyperviscosity_run_is_ok_and_dissipative(tmp_path, option):
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("option", ["sph2", "sph2_8"])
 @pytest.mark.parametrize("scene", ["cavity", "abc_flow"])
-def test_hyperviscosity_runs_with_walls_and_in_3d(tmp_path, scene):
+def test_hyperviscosity_runs_with_walls_and_in_3d(tmp_path, scene, option):
     """The same effect on the wall scene and in 3D: ok, every solve converged. In 3D (periodic)
     no step added energy; with walls the kept wall velocities (the moving lid) enter the fluid
     rows, so the smoothing may pass the lid's energy on, as viscosity does."""
     import pandas as pd
 
-    res, _ = run_job(tmp_path / "run", ["debug=tiny", f"scene={scene}", "hyperviscosity=sph2"])
+    res, _ = run_job(tmp_path / "run", ["debug=tiny", f"scene={scene}", f"hyperviscosity={option}"])
     assert res["status"] == "ok"
     m = pd.read_csv(tmp_path / "run" / "metrics.csv")
     assert m.hv_converged.all()

@@ -284,7 +284,8 @@ def test_orthogonal_projection_run_replaces_both_pressure_effects(tmp_path):
 def test_amg_solver_gives_the_bicgstab_run_in_fewer_iterations(tmp_path):
     """solver=amg inside the projection: the same run to the solver tolerance, fewer
     iterations per solve (docs/isph.md §4.3)."""
-    base = ["scene=taylor_green", "scene.dx=0.1", "scene.t_end=0.02"]
+    base = ["scene=taylor_green", "scene.dx=0.1", "scene.t_end=0.02", "projection=approximate",
+            "hyperviscosity=none"]   # the PPE of the approximate projection is what has a solver
     ref, m_ref = run_job(tmp_path / "b", base)
     amg, m_amg = run_job(tmp_path / "a", [*base, "+scene.effects.pressure_projection.solver=amg"])
     assert ref["status"] == amg["status"] == "ok"

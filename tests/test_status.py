@@ -36,11 +36,14 @@ def test_bounds_follow_the_config():
 
 @pytest.mark.slow
 def test_the_papers_dynamic_run_is_diverged_at_its_breakdown(tmp_path):
-    """The default dynamic TGV (no regularization, no shifting) breaks down near t = 0.26 s:
-    its status says so at the first metrics row past the breakdown, with the energy reason."""
+    """The paper's dynamic TGV (its scheme: fixed support, approximate projection; no
+    regularization, no shifting) breaks down near t = 0.26 s: its status says so at the first
+    metrics row past the breakdown, with the energy reason."""
     from helpers import run_job
 
-    result, m = run_job(tmp_path / "run", ["scene.t_end=0.35", "output.snapshots=false"])
+    result, m = run_job(tmp_path / "run", ["scene.t_end=0.35", "output.snapshots=false",
+                                           "support=fixed", "projection=approximate",
+                                           "hyperviscosity=none"])
     assert result["status"] == "diverged", result["info"]
     assert 0.24 <= result["info"]["t_fail"] <= 0.3
     assert "kinetic energy" in result["info"]["reason"] or "max |u|" in result["info"]["reason"]

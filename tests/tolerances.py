@@ -149,9 +149,14 @@ HV_MODE_KEPT_MIN = 0.998
 HV_NOISE_KEPT_MAX = 0.6
 HV_SECOND_ORDER_NOISE_KEPT_MIN = 0.9
 #: Order 8 against order 4 at the same damping of that noise (c8 |k|^8 = 1e-6 keeps 0.503 of
-#: it): the smooth mode's loss is 1.02e-6 against 9.6e-4 (ratio 1.1e-3); bar 1e-2. Order 8 with
-#: L in place of L L would lose as much as order 4 (ratio ~1).
+#: it, c4 |k|^4 = 1e-3 0.503): the smooth mode's loss is 1.02e-6 against 9.6e-4 (ratio 1.1e-3);
+#: bar 1e-2. The ratio follows from the chosen strengths once the operator is right; what the
+#: test checks is that both damp the noise alike (each kept fraction within
+#: HV_EQUAL_NOISE_KEPT_ABS of the other) while the mode's loss differs by the ratio: with L in
+#: place of L L the noise would keep ~1 (c8 |k|^4 is ~1e-6 at the noise's scales, k ~ pi / dx).
 HV_ORDER8_MODE_LOSS_RATIO_MAX = 1e-2
+#: the two kept noise fractions above: measured 0.5028 and 0.5031; 0.05 is a tenth of either
+HV_EQUAL_NOISE_KEPT_ABS = 0.05
 
 #: The mimetic pair of scripts/projection_pair_study.py: LSMR stopped at atol = btol = 1e-14 on
 #: its least-squares conditions; on the 16 x 16 jittered periodic layout the relative residual

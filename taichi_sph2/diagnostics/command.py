@@ -1,7 +1,7 @@
 """``taichi-sph2-diagnose``: why a run fails, on its own operators (docs/diagnostics.md).
 
     taichi-sph2-diagnose RUN_DIR/checkpoints/step_00000250.npz [...] -o OUT
-    taichi-sph2-diagnose --run "support=deformation" --times 0.2 0.25 0.3 -o OUT
+    taichi-sph2-diagnose --run "projection=approximate hyperviscosity=none" --times 0.2 0.25 0.3 -o OUT
 
 The first form rebuilds each checkpoint's run (its saved config, particles, frames and
 regularizer state) and diagnoses that layout; the second runs a config in-process and

@@ -19,7 +19,9 @@ docs/isph.md §4.2; with a stateful regularizer, the substitute linear one's). `
   disordered layout (docs/results_dynamic_support.md §4.2);
 * **polynomials pass unchanged**: linear fields for ``q = 1`` (``L u = 0``, the SPH(2)
   Laplacian being exact for quadratics), quadratics too for ``q = 2`` (``L u`` is then a
-  constant, which ``L`` maps to zero), on any layout;
+  constant, which ``L`` maps to zero: its rows sum to zero), on any layout, with the
+  unregularized full inverse; a ridge (``fixed``, ``adaptive``) makes ``L`` inexact for
+  quadratics, and so both statements hold only to the ridge's bias;
 * a smooth field is damped at the rate of ``nu4 |k|^4`` or ``nu8 |k|^8``: on a lattice
   ``(L^q)^T V L^q = V grad^(4q)`` to the Laplacian's truncation error, so a Fourier mode ``k``
   keeps ``1 / (1 + dt nu |k|^(4q))`` of its amplitude per step.
