@@ -11,18 +11,15 @@ the loop's wall seconds per simulated second (without the compiling first step),
 the projection and the hyperviscosity, and the load average before each run.
 """
 
-import argparse
 import json
 import os
-import platform
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from tgv_time_step import run_ours  # noqa: E402
+from tgv_time_step import run_ours, serial_points  # noqa: E402
 
 PAPER = ["support=fixed", "projection=approximate", "hyperviscosity=none"]
 FRAMES = ["support=deformation", "projection=orthogonal"]
@@ -56,16 +53,7 @@ def point(out: Path, label: str, extra: list[str], t_end: float) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="runs/bench_default")
-    ap.add_argument("--t-end", type=float, default=0.25)
-    a = ap.parse_args(argv)
-    root = Path(a.out) / time.strftime("%Y-%m-%d_%H-%M-%S")
-    root.mkdir(parents=True)
-    rows = [point(root / f"p{k}", *p, a.t_end) for k, p in enumerate(POINTS)]
-    T = f"{a.t_end:g}"
-    print(f"# {time.strftime('%Y-%m-%d %H:%M')} on {platform.node()} ({platform.machine()}, "
-          f"{os.cpu_count()} cores), serial, one thread each; {root}\n")
+    rows, T = serial_points(argv, __doc__, "runs/bench_default", 0.25, POINTS, point)
     print(f"| variant | status | steps | ERR u at {T} s | l1 at {T} s | loop s per simulated s | "
           "projection share | hyperviscosity share | load avg |")
     print("|---|---|---|---|---|---|---|---|---|")

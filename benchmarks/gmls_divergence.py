@@ -12,18 +12,15 @@ loop's wall seconds per simulated second (without the compiling first step), the
 projection, and the load average before each run.
 """
 
-import argparse
 import json
 import os
-import platform
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from tgv_time_step import run_ours  # noqa: E402
+from tgv_time_step import run_ours, serial_points  # noqa: E402
 
 BASE = ["support=deformation", "projection=orthogonal", "hyperviscosity=sph2", "regularizer=none"]
 GMLS = ["projection.divergence=gmls"]
@@ -53,16 +50,7 @@ def point(out: Path, label: str, n: int, extra: list[str], t_end: float) -> dict
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="runs/bench_gmls")
-    ap.add_argument("--t-end", type=float, default=1.0)
-    a = ap.parse_args(argv)
-    root = Path(a.out) / time.strftime("%Y-%m-%d_%H-%M-%S")
-    root.mkdir(parents=True)
-    rows = [point(root / f"p{k}", *p, a.t_end) for k, p in enumerate(POINTS)]
-    T = f"{a.t_end:g}"
-    print(f"# {time.strftime('%Y-%m-%d %H:%M')} on {platform.node()} ({platform.machine()}, "
-          f"{os.cpu_count()} cores), serial, one thread each; {root}\n")
+    rows, T = serial_points(argv, __doc__, "runs/bench_gmls", 1.0, POINTS, point)
     print(f"| variant | N | status | ERR u at 0.5 / {T} s | l1 at 0.5 / {T} s | "
           "loop s per simulated s | projection share | load avg |")
     print("|---|---|---|---|---|---|---|---|")

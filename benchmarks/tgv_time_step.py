@@ -50,6 +50,23 @@ def run_ours(out: Path, overrides: list[str], threads: int):
     return res, m, (loop / t_end if t_end > 0 else float("nan"))
 
 
+def serial_points(argv, doc: str, out: str, t_end: float, points, point):
+    """The command line of the side-by-side scripts (``--out``, ``--t-end``): runs ``point(dir,
+    *p, t_end)`` for each ``p`` of ``points`` one after the other, prints the header line
+    (date, machine, run directory) and returns ``(rows, t_end as printed)``. Shared with
+    benchmarks/gmls_divergence.py and benchmarks/default_scheme.py."""
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
+    ap.add_argument("--out", default=out)
+    ap.add_argument("--t-end", type=float, default=t_end)
+    a = ap.parse_args(argv)
+    root = Path(a.out) / time.strftime("%Y-%m-%d_%H-%M-%S")
+    root.mkdir(parents=True)
+    rows = [point(root / f"p{k}", *p, a.t_end) for k, p in enumerate(points)]
+    print(f"# {time.strftime('%Y-%m-%d %H:%M')} on {platform.node()} ({platform.machine()}, "
+          f"{os.cpu_count()} cores), serial, one thread each; {root}\n")
+    return rows, f"{a.t_end:g}"
+
+
 def one(out: Path, overrides: list[str], threads: int) -> dict:
     load = os.getloadavg()[0]
     res, m, cost = run_ours(out, overrides, threads)
