@@ -190,7 +190,7 @@ def _projection(cfg: DictConfig, effects: dict) -> None:
 
 
 HYPERVISCOSITIES = ("none", "sph2", "sph2_8")
-#: each hyperviscosity option's coefficient key (docs/isph.md §3.1)
+#: each hyperviscosity option's coefficient key (docs/isph.md §3.1-3.2)
 _HV_KEYS = {"sph2": "nu4", "sph2_8": "nu8"}
 
 
