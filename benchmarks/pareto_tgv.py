@@ -3,7 +3,7 @@ by side in one run, at our t = 1 s and 2 s (issues #17, #28; BENCHMARKS.md §12)
 
     python3 -m venv /tmp/peer-venv && /tmp/peer-venv/bin/pip install pysph==1.0b2 mpi4py matplotlib scipy
     python benchmarks/pareto_tgv.py --pysph /tmp/peer-venv/bin/pysph [--out runs/bench_pareto]
-        [--nx 40 80 160] [--only ours|pysph]
+        [--nx 40 80 160] [--only ours|pysph] [--points 0 2 6] [--max-n 1600]
     python benchmarks/pareto_tgv.py --from-csv OUT/pareto.csv [MORE.csv ...]   # redraw / merge
 
 The matched case of benchmarks/pysph_side_by_side.py (PySPH's unit box with ``--re 2000`` is
@@ -48,8 +48,11 @@ TIMES = (1.0, 2.0)  # [s] our time; PySPH's is half
 #: ours: label -> (N, overrides, t_end [s], shifting)
 ACC, HV4, SHIFT = ["scheme=accurate"], ["scheme=accurate", "scheme/hyperviscosity=sph2"], \
     ["scene=taylor_green_shifted"]
+#: (regularizer=none unless the overrides name one; --points picks some by index, default all)
+ADAPT = ACC + ["regularizer=adaptive"]
 OURS = {"accurate (order-8 hv), dx = 0.1": (400, ACC + ["scene.dx=0.1"], 2.0, False),
         "accurate (order-8 hv), dx = 0.05": (1600, ACC + ["scene.dx=0.05"], 1.0, False),
+        "accurate (order-8 hv) + adaptive, dx = 0.05": (1600, ADAPT + ["scene.dx=0.05"], 2.0, False),
         "accurate (order-8 hv), dx = 0.025": (6400, ACC + ["scene.dx=0.025"], 1.0, False),
         "accurate + order-4 hv, dx = 0.05": (1600, HV4 + ["scene.dx=0.05"], 2.0, False),
         "shifted (paper + PS-A), dx = 0.1": (400, SHIFT + ["scene.dx=0.1"], 2.0, True),
@@ -113,7 +116,8 @@ def _blown_up(row: dict) -> dict:
 def ours(name, spec, out: Path, k: int) -> dict:
     n, extra, t_end, shifting = spec
     load = os.getloadavg()[0]
-    overrides = [f"scene.t_end={t_end}", "regularizer=none", "output.snapshots=false", *extra]
+    reg = [] if any(o.startswith("regularizer=") for o in extra) else ["regularizer=none"]
+    overrides = [f"scene.t_end={t_end}", *reg, "output.snapshots=false", *extra]
     # threads "null": Taichi's default (one per core), the package's own default
     res, m, cost = run_ours(out / f"ours_{k}", overrides, threads="null")
     row = {"code": "taichi_sph2", "variant": name, "N": n, "shifting": shifting, "threads": "default (2)",
@@ -159,6 +163,8 @@ def main(argv=None) -> int:
     ap.add_argument("--only", choices=["ours", "pysph"], help="run only one code's points")
     ap.add_argument("--max-n", type=int, default=None,
                     help="leave out our points with more particles (their runs take longest)")
+    ap.add_argument("--points", nargs="+", type=int, default=None,
+                    help="run only these of our points (0-based, in the order of OURS)")
     ap.add_argument("--from-csv", nargs="+", help="redraw (and merge) finished pareto.csv files")
     a = ap.parse_args(argv)
     if not (a.pysph or a.from_csv or a.only == "ours"):
@@ -174,7 +180,8 @@ def main(argv=None) -> int:
         rows = []
         if a.only != "pysph":
             for k, (n, e) in enumerate(OURS.items()):
-                if a.max_n is not None and e[0] > a.max_n:
+                if (a.max_n is not None and e[0] > a.max_n) or \
+                        (a.points is not None and k not in a.points):
                     continue
                 rows.append(ours(n, e, out, k))
                 write_csv(pd.DataFrame(rows), out)

@@ -5,7 +5,7 @@ import pytest
 import taichi as ti
 
 from taichi_sph2.linalg.dense import gauss_jordan, singular_value_range, sym_eig
-from tolerances import LINALG_REL
+from tolerances import FACTOR_F32_COND_EPS, LINALG_REL
 
 
 def _kernel(n):
@@ -113,7 +113,7 @@ def test_reused_factor_rule_checkpoint_and_permutation():
     from taichi_sph2.linalg.factor import ReusedFactor
 
     A, rng = _spd(80, 5)
-    f = ReusedFactor(refactor_iterations=4, max_age=3, backend="superlu")
+    f = ReusedFactor(refactor_iterations=4, max_age=3, backend="superlu", precision="f64")
     solve = f.preconditioner(80, lambda: A)
     assert f.refactored and f.made_by == "superlu"
     r = rng.normal(size=80)
@@ -134,10 +134,61 @@ def test_reused_factor_rule_checkpoint_and_permutation():
     f.report(1)
     f.preconditioner(80, lambda: A)
     assert f.refactored                 # max_age solves old
-    g = ReusedFactor(refactor_iterations=4, max_age=3, backend="superlu")
+    g = ReusedFactor(refactor_iterations=4, max_age=3, backend="superlu", precision="f64")
     g.restore(f.checkpoint("p_"), "p_")
     assert np.array_equal(g.preconditioner(80, lambda: 0 / 0)(r), f.preconditioner(80, lambda: A)(r))
     perm = rng.permutation(80)
     f.permute(perm)
     Ap = A[perm][:, perm]
     assert np.abs(Ap @ f.preconditioner(80, lambda: 0 / 0)(r) - r).max() <= 1e-10 * np.abs(r).max()
+
+
+def test_reused_factor_cost_rule_counts_the_iterations_beyond_the_fresh_factor():
+    """refactor_cost: a new factor once the iterations beyond the first solve's, summed since
+    the factor was made, reach the cost; a restart carries the sum."""
+    from taichi_sph2.linalg.factor import ReusedFactor
+
+    A, _ = _spd(40, 3)
+    f = ReusedFactor(refactor_iterations=100, max_age=100, backend="superlu", refactor_cost=5)
+    f.preconditioner(40, lambda: A)
+    f.report(8)                          # fresh: 8 iterations, nothing beyond
+    for its, due in ((9, False), (10, False), (8, False), (10, True)):   # sums 1, 3, 3, 5
+        f.preconditioner(40, lambda: A)
+        assert not f.refactored
+        f.report(its)
+        assert f.due(40) is due
+    g = ReusedFactor(refactor_iterations=100, max_age=100, backend="superlu", refactor_cost=5)
+    g.restore(f.checkpoint("h_"), "h_")
+    assert g.due(40)
+    f.preconditioner(40, lambda: A)
+    assert f.refactored and not f.due(40)
+    with pytest.raises(ValueError, match="refactor_cost"):
+        ReusedFactor(refactor_cost=0)
+
+
+def test_a_single_precision_factor_preconditions_cg_to_the_same_double_tolerance():
+    """precision=f32: the factor's solve is the inverse to ~cond(A) x f32's rounding, and CG
+    with it meets the f64 tolerance in about the iterations of the f64 factor (the products and
+    residuals stay f64)."""
+    from taichi_sph2.linalg.cg import pcg
+    from taichi_sph2.linalg.factor import factorize
+
+    A, rng = _spd(200, 7)
+    b = rng.normal(size=200)
+    want = np.linalg.solve(A.toarray(), b)
+    s64, _ = factorize(A, "superlu", "f64")
+    s32, _ = factorize(A, "superlu", "f32")
+    assert s32(b).dtype == np.float64
+    cond = np.linalg.cond(A.toarray())
+    assert np.abs(s32(b) - want).max() <= FACTOR_F32_COND_EPS * cond * np.finfo(np.float32).eps * np.abs(want).max()
+    import scipy.sparse as sp
+
+    B = A + 0.05 * sp.diags(rng.uniform(size=200))   # a later step's matrix: the factor is older
+    for solve in (s64, s32):
+        x, its, ok = pcg(lambda v: B @ v, b, solve, rtol=1e-12, maxiter=100)
+        assert ok and np.linalg.norm(B @ x - b) <= 1e-12 * np.linalg.norm(b) * (1 + 1e-6)
+    its64 = pcg(lambda v: B @ v, b, s64, rtol=1e-12, maxiter=100)[1]
+    its32 = pcg(lambda v: B @ v, b, s32, rtol=1e-12, maxiter=100)[1]
+    assert its32 <= its64 + 2
+    with pytest.raises(ValueError, match="precision"):
+        factorize(A, "superlu", "f16")

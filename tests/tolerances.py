@@ -29,6 +29,11 @@ QUADRATURE_REL = 1e-4
 
 #: Dense solves vs NumPy on well-conditioned random 6x6 systems (kappa < 1e3).
 LINALG_REL = 1e-11
+#: A single-precision factor's solve against the exact inverse, in units of cond(A) x f32's
+#: machine epsilon: the backward-stable LU's forward error bound is a small multiple of that
+#: product (Higham, Accuracy and Stability, ch. 9); 10 leaves room for the ordering's growth
+#: (one solve of a random SPD matrix of cond 1e2-1e3 here).
+FACTOR_F32_COND_EPS = 10
 
 #: Lattice H0 at large h/dx vs the isotropic continuum moments (docs/operators.md §5.4): the
 #: lattice sum is a midpoint rule, off by 2.4e-4 (2D, h/dx = 6) and 3e-4 (3D, h/dx = 4); at

@@ -40,8 +40,11 @@ symmetric, implicit form that keeps it dissipative with a non-symmetric ``L``).
 The solve: conjugate gradients on the matrix-free product (one fused Taichi launch,
 :meth:`~taichi_sph2.operators.stencils.PairStencil.biharmonic`: ``L^q`` is never formed), for
 the correction ``u** - u*`` (started from ``u*``), to ``||r|| <= rtol ||V u*||`` (``rtol``
-1e-10 of the velocity itself: the correction is ~1e-5 of ``u*``, so it is solved to ~1e-5 of
-itself, and ``u**`` to 1e-10). Wall particles keep ``u*`` (their rows are not solved; their
+1e-8 of the velocity itself: the correction is ~1e-5 of ``u*``, so it is solved to ~1e-3 of
+itself, and ``u**`` to 1e-8). The tolerance was chosen by its effect on the velocity, not on
+``||V u*||``: on the quick start (N = 1600, to t = 1 s) 1e-8 instead of 1e-10 moved ``u`` at
+1 s by 2.3e-7 of max ``|u|`` and ERR u by 1e-6 of itself, and took 7.9 iterations a step
+instead of 11.4; 1e-7 moved ``u`` by 1.1e-5 and ERR ∇v by 0.3 % (BENCHMARKS.md §25). Wall particles keep ``u*`` (their rows are not solved; their
 values enter the fluid rows as known). The preconditioner (``preconditioner``): ``factor``
 (default), a sparse factorisation of an earlier step's order-4 matrix ``Q = V + s L^T V L``
 kept by the rule of :class:`~taichi_sph2.linalg.factor.ReusedFactor` (docs/isph.md §4.8), with
@@ -49,7 +52,12 @@ kept by the rule of :class:`~taichi_sph2.linalg.factor.ReusedFactor` (docs/isph.
 one, preconditioned by the nested ``Q V^-1 Q = V + 2 s L^T V L + s^2 L^T V L V^-1 L^T V L``,
 which equals the system's matrix up to the middle term (``<=`` the system, by ``2 a b <= a^2 +
 b^2``, where ``L`` is V-self-adjoint): its condition number stays near 2 however stiff the
-system grows (as ``dx^-8`` for a fixed ``nu8``); ``jacobi``, the diagonal. Measured on the
+system grows (as ``dx^-8`` for a fixed ``nu8``); ``jacobi``, the diagonal. On a disordered
+layout ``L`` is not V-self-adjoint and a fresh nested factor needs 7-10 iterations, so the
+rule that refactors when the iterations double never fires; ``refactor_cost`` (default 20
+iterations, about what a new factor costs at N = 1600: 27 ms against 1.5-2 ms an iteration)
+refactors once the iterations beyond the fresh factor's, summed, reach it (late in the quick
+start every 20-30 steps instead of 50: 8.2 iterations a step instead of 9.6). Measured on the
 dynamic Taylor-Green run at N = 1600, t = 0.3 s: Jacobi 73 iterations, the nested factor of the
 same step 7, of a layout 150 steps older 24; at N = 40 000 on the lattice Jacobi needs 1076.
 
@@ -78,11 +86,12 @@ class Hyperviscosity(Effect):
     records = ("hv_iterations", "hv_converged", "hv_energy_ratio")
     needs_operators = True
 
-    def __init__(self, nu4: float | None = None, nu8: float | None = None, rtol: float = 1e-10,
+    def __init__(self, nu4: float | None = None, nu8: float | None = None, rtol: float = 1e-8,
                  maxiter: int = 2000, preconditioner: str = "factor",
                  refactor_iterations: int = 12, refactor_every: int = 50,
-                 factor_backend: str = "auto"):
-        from taichi_sph2.linalg.factor import BACKENDS, ReusedFactor
+                 factor_backend: str = "auto", refactor_cost: float | None = 20.0,
+                 factor_precision: str = "f32"):
+        from taichi_sph2.linalg.factor import BACKENDS, PRECISIONS, ReusedFactor
 
         if nu4 is not None and nu8 is not None:
             raise ValueError(f"give nu4 (order 4) or nu8 (order 8), not "
@@ -102,13 +111,17 @@ class Hyperviscosity(Effect):
         if factor_backend not in BACKENDS:
             raise ValueError(f"factor_backend={factor_backend!r} is not one "
                              f"of {list(BACKENDS)}")
+        if factor_precision not in PRECISIONS:
+            raise ValueError(f"factor_precision={factor_precision!r} is not one "
+                             f"of {list(PRECISIONS)}")
         for name, v in (("refactor_iterations", refactor_iterations),
                         ("refactor_every", refactor_every)):
             if isinstance(v, bool) or int(v) != v or v < 1:
                 raise ValueError(f"{name}={v} must be an integer >= 1")
         self.nu, self.rtol, self.maxiter = float(nu), float(rtol), int(maxiter)
         self.preconditioner = preconditioner
-        self.factor = (ReusedFactor(int(refactor_iterations), int(refactor_every), factor_backend)
+        self.factor = (ReusedFactor(int(refactor_iterations), int(refactor_every), factor_backend,
+                                     refactor_cost, factor_precision)
                         if preconditioner == "factor" else None)
         if self.factor is not None:
             self.records = self.records + ("hv_refactored",)

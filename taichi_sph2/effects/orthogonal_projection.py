@@ -116,8 +116,9 @@ class OrthogonalProjection(Effect):
                  gmls_order: int = 4, gmls_support: float = 1.5,
                  gmls_neighbours_min: float = 2.0,
                  preconditioner: str = "factor", refactor_iterations: int = 12,
-                 refactor_every: int = 50, factor_backend: str = "auto"):
-        from taichi_sph2.linalg.factor import BACKENDS, ReusedFactor
+                 refactor_every: int = 50, factor_backend: str = "auto",
+                 refactor_cost: float | None = None, factor_precision: str = "f32"):
+        from taichi_sph2.linalg.factor import BACKENDS, PRECISIONS, ReusedFactor
         from taichi_sph2.operators.gmls import MAX_ORDER
 
         if not rho > 0:
@@ -147,6 +148,9 @@ class OrthogonalProjection(Effect):
         if factor_backend not in BACKENDS:
             raise ValueError(f"factor_backend={factor_backend!r} is not one of "
                              f"{list(BACKENDS)}")
+        if factor_precision not in PRECISIONS:
+            raise ValueError(f"factor_precision={factor_precision!r} is not one of "
+                             f"{list(PRECISIONS)}")
         for name, v in (("refactor_iterations", refactor_iterations),
                         ("refactor_every", refactor_every)):
             if isinstance(v, bool) or int(v) != v or v < 1:
@@ -163,7 +167,7 @@ class OrthogonalProjection(Effect):
         self.factor = None
         if solver == "cg" and preconditioner == "factor":
             self.factor = ReusedFactor(int(refactor_iterations), int(refactor_every),
-                                        factor_backend)
+                                        factor_backend, refactor_cost, factor_precision)
             self.records = self.records + ("ppe_refactored",)
         self.psi = None  # the previous step's multiplier: CG's initial guess
         self._gmls_buffers = {}  # the fit's arrays, written again each step
