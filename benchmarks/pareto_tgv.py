@@ -1,7 +1,8 @@
 """Accuracy per wall-second of the dynamic Taylor-Green run, this package against PySPH, side
 by side in one run, at our t = 1 s and 2 s (issues #17, #28; BENCHMARKS.md §12).
 
-    python3 -m venv /tmp/peer-venv && /tmp/peer-venv/bin/pip install pysph==1.0b2 mpi4py matplotlib scipy
+    python3 -m venv /tmp/peer-venv && /tmp/peer-venv/bin/pip install 'numpy<2' cython mako pytools &&
+        /tmp/peer-venv/bin/pip install pysph==1.0b2 h5py matplotlib scipy mpi4py mpich
     python benchmarks/pareto_tgv.py --pysph /tmp/peer-venv/bin/pysph [--out runs/bench_pareto]
         [--nx 40 80 160] [--only ours|pysph] [--points 0 2 6] [--max-n 1600]
     python benchmarks/pareto_tgv.py --from-csv OUT/pareto.csv [MORE.csv ...]   # redraw / merge
@@ -163,6 +164,8 @@ def main(argv=None) -> int:
     ap.add_argument("--only", choices=["ours", "pysph"], help="run only one code's points")
     ap.add_argument("--max-n", type=int, default=None,
                     help="leave out our points with more particles (their runs take longest)")
+    ap.add_argument("--pysph-schemes", nargs="+", choices=list(PYSPH), default=list(PYSPH),
+                    help="run only these PySPH variants")
     ap.add_argument("--points", nargs="+", type=int, default=None,
                     help="run only these of our points (0-based, in the order of OURS)")
     ap.add_argument("--from-csv", nargs="+", help="redraw (and merge) finished pareto.csv files")
@@ -187,7 +190,7 @@ def main(argv=None) -> int:
                 write_csv(pd.DataFrame(rows), out)
         if a.only != "ours":
             for nx in a.nx:
-                for label in PYSPH:
+                for label in a.pysph_schemes:
                     rows.append(pysph(a.pysph, label, nx, out))
                     write_csv(pd.DataFrame(rows), out)
         df = pd.DataFrame(rows)

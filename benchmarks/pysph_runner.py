@@ -28,8 +28,18 @@ def run_taylor_green(exe, scheme: str, nx: int, tf: float, out: Path, openmp: bo
     out = Path(out)
     env = {**os.environ, "HOME": str(out.parent), "MPLCONFIGDIR": str(out.parent / "mpl"),
            "MPLBACKEND": "Agg", "OMP_NUM_THREADS": "2" if openmp else "1"}
-    cmd = [str(exe), "run", "taylor_green", "--scheme", scheme, "--nx", str(nx), "--re", "2000",
-           "--tf", str(tf), "-d", str(out), "--pfreq", str(pfreq)] + (["--openmp"] if openmp else []) + list(extra)
+    args = ["run", "taylor_green", "--scheme", scheme, "--nx", str(nx), "--re", "2000",
+            "--tf", str(tf), "-d", str(out), "--pfreq", str(pfreq)] + (["--openmp"] if openmp else []) + list(extra)
+    if "--shift-freq" in extra:
+        # PySPH's shift tool reduces over MPI.COMM_WORLD, but PySPH turns mpi4py's automatic
+        # MPI_Init off when it imports it ("Attempting to use an MPI routine before
+        # initializing MPICH"): start its command line from its own Python with MPI
+        # initialised first
+        python = Path(exe).with_name("python")
+        cmd = [str(python), "-c", "from mpi4py import MPI; import sys; "
+               "from pysph.tools.cli import main; sys.argv[0] = 'pysph'; sys.exit(main())"] + args
+    else:
+        cmd = [str(exe)] + args
     p = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=timeout)
     text = p.stdout + p.stderr
     took = re.search(r"Run took:\s*([0-9.]+)", text)

@@ -180,7 +180,8 @@ def test_a_single_precision_factor_preconditions_cg_to_the_same_double_tolerance
     s32, _ = factorize(A, "superlu", "f32")
     assert s32(b).dtype == np.float64
     cond = np.linalg.cond(A.toarray())
-    assert np.abs(s32(b) - want).max() <= FACTOR_F32_COND_EPS * cond * np.finfo(np.float32).eps * np.abs(want).max()
+    bound = FACTOR_F32_COND_EPS * cond * np.finfo(np.float32).eps
+    assert np.abs(s32(b) - want).max() <= bound * np.abs(want).max()
     import scipy.sparse as sp
 
     B = A + 0.05 * sp.diags(rng.uniform(size=200))   # a later step's matrix: the factor is older

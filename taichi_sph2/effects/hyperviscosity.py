@@ -44,7 +44,8 @@ the correction ``u** - u*`` (started from ``u*``), to ``||r|| <= rtol ||V u*||``
 itself, and ``u**`` to 1e-8). The tolerance was chosen by its effect on the velocity, not on
 ``||V u*||``: on the quick start (N = 1600, to t = 1 s) 1e-8 instead of 1e-10 moved ``u`` at
 1 s by 2.3e-7 of max ``|u|`` and ERR u by 1e-6 of itself, and took 7.9 iterations a step
-instead of 11.4; 1e-7 moved ``u`` by 1.1e-5 and ERR ∇v by 0.3 % (BENCHMARKS.md §25). Wall particles keep ``u*`` (their rows are not solved; their
+instead of 11.4; 1e-7 moved ``u`` by 1.1e-5 and ERR ∇v by 0.3 % (BENCHMARKS.md §25).
+Wall particles keep ``u*`` (their rows are not solved; their
 values enter the fluid rows as known). The preconditioner (``preconditioner``): ``factor``
 (default), a sparse factorisation of an earlier step's order-4 matrix ``Q = V + s L^T V L``
 kept by the rule of :class:`~taichi_sph2.linalg.factor.ReusedFactor` (docs/isph.md §4.8), with

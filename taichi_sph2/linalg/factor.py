@@ -15,9 +15,9 @@ stretched layout). :class:`ReusedFactor` keeps one factor and a rule for when to
 * (with ``refactor_cost``) the iterations beyond those of the first solve with this factor,
   summed over the solves since it was made, reach ``refactor_cost``: the price of a new factor
   in iterations (the rent-or-buy rule: a new factor is bought once the extra iterations
-  already paid for the aging one cost as much as it). Where the first solve needs many iterations anyway (the
-  order-8 hyperviscosity's nested preconditioner: 7-10 with a fresh factor) the doubling rule
-  above never fires and only this one bounds the drift.
+  already paid for the aging one cost as much as it). Where the first solve needs many
+  iterations anyway (the order-8 hyperviscosity's nested preconditioner: 7-10 with a fresh
+  factor) the doubling rule above never fires and only this one bounds the drift.
 
 Backends (``backend``): ``cholmod`` (a supernodal Cholesky, SuiteSparse's CHOLMOD through
 scikit-sparse, optional: ``pip install 'taichi_sph2[cholmod]'``), ``superlu`` (SciPy's sparse
