@@ -9,7 +9,7 @@ import pytest
 
 from helpers import run_job
 from test_projection import _jittered_ops
-from tolerances import (EXACT_REL, HV_EQUAL_NOISE_KEPT_ABS, HV_LATTICE_RATE_REL,
+from tolerances import (EXACT_REL, HV_RETRY_REL, HV_EQUAL_NOISE_KEPT_ABS, HV_LATTICE_RATE_REL,
                         HV_MODE_KEPT_MIN, HV_NOISE_KEPT_MAX, HV_ORDER8_MODE_LOSS_RATIO_MAX, HV_SECOND_ORDER_NOISE_KEPT_MIN,
                         HV_SELF_ADJOINT_REL, HV_MATRIX_FREE_REL)
 
@@ -281,7 +281,29 @@ def test_a_solve_that_does_not_converge_is_a_numerical_breakdown():
         Hyperviscosity(nu8=1e-9, preconditioner="jacobi", **options).apply(state, ctx)
         return ctx.records
 
-    with pytest.raises(NumericalBreakdown, match="did not reach rtol=1e-10 in 2 iterations"):
+    with pytest.raises(NumericalBreakdown, match="did not reach rtol=1e-08 in 2 iterations"):
         apply(maxiter=2)
     rec = apply()
     assert rec["hv_converged"] and 2 < rec["hv_iterations"] < 2000
+
+
+def test_a_solve_that_stalls_on_a_stale_factor_is_retried_with_a_fresh_one():
+    """A CG that does not converge with the factor of another layout is solved again, once,
+    with a fresh f64 factor of this step's matrix (hv_iterations counts both), and does not
+    end the run; the answer is the Jacobi-preconditioned solve's to the tolerance."""
+    from types import SimpleNamespace
+
+    ops_a, V = _jittered_ops(n=16, jitter=0.3, seed=0)
+    ops_b, _ = _jittered_ops(n=16, jitter=0.3, seed=5)
+    u = np.random.default_rng(3).standard_normal((len(V), 2))
+    kind = np.zeros(len(V), dtype=np.int8)
+    hv = Hyperviscosity(nu4=1e-4, maxiter=1, refactor_iterations=100, refactor_every=100)
+    for ops in (ops_a, ops_b):      # the factor of layout a, then layout b's solve with it
+        state = {"u_star": u.copy(), "V": V, "kind": kind}
+        ctx = SimpleNamespace(dt=1.0, stencils=ops.stencils, records={})
+        hv.apply(state, ctx)
+    assert ctx.records["hv_converged"] and ctx.records["hv_iterations"] == 2
+    assert ctx.records["hv_refactored"] == 1
+    want, _, ok = Hyperviscosity(nu4=1e-4, preconditioner="jacobi", rtol=1e-12).solve(
+        ops_b.stencils.laplacian_stencil(), V, u, 1e-4, kind == 0)
+    assert ok and np.abs(state["u_star"] - want).max() <= HV_RETRY_REL * np.abs(u).max()

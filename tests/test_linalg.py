@@ -193,3 +193,21 @@ def test_a_single_precision_factor_preconditions_cg_to_the_same_double_tolerance
     assert its32 <= its64 + 2
     with pytest.raises(ValueError, match="precision"):
         factorize(A, "superlu", "f16")
+
+
+def test_a_refreshed_factor_is_this_steps_f64_factor_and_a_restart_keeps_its_precision():
+    """refresh (the retry of a stalled solve): a double-precision factor of the given matrix,
+    counted as this step's; a checkpoint of it restores the same f64 solve."""
+    from taichi_sph2.linalg.factor import ReusedFactor
+
+    A, rng = _spd(60, 11)
+    f = ReusedFactor(backend="superlu")              # f32 by default
+    r = rng.normal(size=60)
+    s32 = f.preconditioner(60, lambda: A)
+    assert np.abs(A @ s32(r) - r).max() > 1e-12 * np.abs(r).max()   # f32: not exact
+    s64 = f.refresh(60, lambda: A)
+    assert f.refactored and not f.due(60)
+    assert np.abs(A @ s64(r) - r).max() <= 1e-10 * np.abs(r).max()
+    g = ReusedFactor(backend="superlu")
+    g.restore(f.checkpoint("h_"), "h_")
+    assert np.array_equal(g.preconditioner(60, lambda: 0 / 0)(r), s64(r))

@@ -192,6 +192,10 @@ STENCIL_REL = 1e-12
 #: K, c chosen so that c K ~ V) is ~1e2, so the two agree to ~1e-11 (measured 7e-14); a lost
 #: transpose or wall row is off by order one.
 HV_MATRIX_FREE_REL = 1e-10
+#: ... and the effect's retried solve (default rtol 1e-8 of ||V u||) against the same reference
+#: at 1e-12: the residual bound over a system of condition ~1e2 gives ~1e-6 of max |u| at most;
+#: a retry that kept the stale answer is off by the correction itself (~c K u, order 1e-1 here).
+HV_RETRY_REL = 1e-6
 
 #: The elliptical drop's ODE (solve_ivp DOP853 at rtol 1e-12) against independent integrations:
 #: a fixed-step RK4 of (A, a) at A0 dt = 1e-4 (truncation ~(A0 dt)^4 ~ 1e-16 per unit of

@@ -62,8 +62,11 @@ start every 20-30 steps instead of 50: 8.2 iterations a step instead of 9.6). Me
 dynamic Taylor-Green run at N = 1600, t = 0.3 s: Jacobi 73 iterations, the nested factor of the
 same step 7, of a layout 150 steps older 24; at N = 40 000 on the lattice Jacobi needs 1076.
 
-A solve that does not converge in ``maxiter`` iterations (default 2000) is a numerical
-breakdown (:class:`~taichi_sph2.flags.NumericalBreakdown`: the run ends ``diverged``, naming
+A solve that does not converge in ``maxiter`` iterations (default 2000) is tried once more
+with a fresh f64 factor of the step's own matrix (``hv_iterations`` counts both; a reused or
+single-precision factor can stall CG on the step where a moment matrix turns nearly singular:
+seen once, the dynamic run at dx = 0.1 at t = 0.72 s, max kappa(M) 8000). One that still does
+not converge is a numerical breakdown (:class:`~taichi_sph2.flags.NumericalBreakdown`: the run ends ``diverged``, naming
 it). It happens where the full inverse of a nearly singular ``M_i`` makes ``L`` stiff beyond
 what the nested factor captures (``L`` is then far from V-self-adjoint): the dynamic
 Taylor-Green run with ``regularizer=none`` at t = 1.22 s (max kappa(M) 5200, 657 then 2000
@@ -217,11 +220,19 @@ class Hyperviscosity(Effect):
             b = (Vc * u)[f] - (system(x) - Vc * x)[f]
         else:
             b = Vc * u
-        d, its, ok = pcg_columns(matvec, b_d, precond, maxiter=self.maxiter,
-                                 atol=self.rtol * np.sqrt(np.einsum("ik,ik->k", b, b)))
+        atol = self.rtol * np.sqrt(np.einsum("ik,ik->k", b, b))
+        d, its, ok = pcg_columns(matvec, b_d, precond, maxiter=self.maxiter, atol=atol)
+        last = its
+        if not ok and self.factor is not None:
+            # a reused (or single-precision) factor can stall CG on the step where an M_i turns
+            # nearly singular: once, a fresh f64 factor of this step's own matrix (qsolve reads
+            # the new solve), so that a breakdown means the system, not a stale preconditioner
+            solve = self.factor.refresh(len(f), assemble, "f64")
+            d, last, ok = pcg_columns(matvec, b_d, precond, maxiter=self.maxiter, atol=atol)
+            its += last
         out[f] = u[f] + d
         if self.factor is not None:
-            self.factor.report(its)
+            self.factor.report(last)
         return out, its, ok
 
     def _jacobi(self, L, V, c, f):

@@ -110,6 +110,7 @@ class ReusedFactor:
         self._excess = 0  # iterations beyond _fresh_its, summed over the solves since then
         self.refactored, self.factor_s, self.made_by = False, 0.0, None
         self._matrix = None  # what the factor was made from (a checkpoint keeps it)
+        self._made_precision = self.precision  # ... and in which precision
 
     def due(self, n: int) -> bool:
         return (self._solve is None or n != self._n or self.age >= self.max_age
@@ -126,13 +127,25 @@ class ReusedFactor:
         self.age += 1
         return self._solve
 
-    def _make(self, A) -> None:
+    def refresh(self, n: int, matrix, precision: str = "f64"):
+        """A new factor of this step's ``matrix()`` now, in ``precision`` (default f64), in
+        place of the kept one: the retry of a solve that did not converge with a reused or
+        single-precision factor. Counts as this step's factor (``refactored``); returns its
+        solve."""
+        if precision not in PRECISIONS:
+            raise ValueError(f"factor precision={precision!r} is not one of {list(PRECISIONS)}")
+        self._make(matrix(), precision)
+        self.refactored, self.age = True, 1
+        return self._solve
+
+    def _make(self, A, precision: str | None = None) -> None:
         import scipy.sparse as sp
 
         t0 = time.perf_counter()
         self._matrix = sp.csr_matrix(A)
+        self._made_precision = precision or self.precision
         self._solve, self.made_by = factorize(self._matrix, self.backend,
-                                                 self.precision)
+                                                 self._made_precision)
         self.factor_s, self._n, self.age = time.perf_counter() - t0, A.shape[0], 0
         self._fresh_its, self._excess = None, 0
 
@@ -152,7 +165,7 @@ class ReusedFactor:
             self.invalidate()
             return
         age, last, fresh, excess = self.age, self._last_its, self._fresh_its, self._excess
-        self._make(self._matrix[perm][:, perm])
+        self._make(self._matrix[perm][:, perm], self._made_precision)
         self.age, self._last_its, self._fresh_its, self._excess = age, last, fresh, excess
 
     def checkpoint(self, prefix: str) -> dict:
@@ -166,7 +179,8 @@ class ReusedFactor:
         return {prefix + "indptr": A.indptr, prefix + "indices": A.indices,
                 prefix + "data": A.data,
                 prefix + "meta": np.array([A.shape[0], self.age, self._last_its, fresh,
-                                           self._excess])}
+                                           self._excess,
+                                           PRECISIONS.index(self._made_precision)])}
 
     def restore(self, saved: dict, prefix: str) -> None:
         """Continue from :meth:`checkpoint`'s arrays: the same factor, age and history."""
@@ -177,8 +191,9 @@ class ReusedFactor:
             return
         meta = [int(v) for v in saved[prefix + "meta"]]
         n, age, last, fresh = meta[:4]
+        made = PRECISIONS[meta[5]] if len(meta) > 5 else "f64"  # before factor_precision: f64
         self._make(sp.csr_matrix((saved[prefix + "data"], saved[prefix + "indices"],
-                                  saved[prefix + "indptr"]), shape=(n, n)))
+                                  saved[prefix + "indptr"]), shape=(n, n)), made)
         self.age, self._last_its = age, last
         self._fresh_its = None if fresh < 0 else fresh
         self._excess = meta[4] if len(meta) > 4 else 0   # checkpoints before refactor_cost: 0
