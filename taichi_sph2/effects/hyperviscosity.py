@@ -63,10 +63,10 @@ dynamic Taylor-Green run at N = 1600, t = 0.3 s: Jacobi 73 iterations, the neste
 same step 7, of a layout 150 steps older 24; at N = 40 000 on the lattice Jacobi needs 1076.
 
 A solve that does not converge in ``maxiter`` iterations (default 2000) is tried once more
-with a fresh f64 factor of the step's own matrix (``hv_iterations`` counts both; a reused or
-single-precision factor can stall CG on the step where a moment matrix turns nearly singular:
-seen once, the dynamic run at dx = 0.1 at t = 0.72 s, max kappa(M) 8000). One that still does
-not converge is a numerical breakdown (:class:`~taichi_sph2.flags.NumericalBreakdown`: the run ends ``diverged``, naming
+with a fresh f64 factor of the step's own matrix, for at most ``RETRY_MAXITER`` (200)
+iterations (``hv_iterations`` counts both; a reused or single-precision factor can stall CG on
+the step where a moment matrix turns nearly singular: seen once, the dynamic run at dx = 0.1 at
+t = 0.72 s, max kappa(M) 8000). One that still does not converge is a numerical breakdown (:class:`~taichi_sph2.flags.NumericalBreakdown`: the run ends ``diverged``, naming
 it). It happens where the full inverse of a nearly singular ``M_i`` makes ``L`` stiff beyond
 what the nested factor captures (``L`` is then far from V-self-adjoint): the dynamic
 Taylor-Green run with ``regularizer=none`` at t = 1.22 s (max kappa(M) 5200, 657 then 2000
@@ -81,6 +81,11 @@ from taichi_sph2.linalg.cg import jacobi_cg
 
 #: the CG preconditioners (module docstring)
 PRECONDITIONERS = ("factor", "jacobi")
+#: the iterations the retry with a fresh factor may take (module docstring): a fresh nested
+#: factor of the step's own matrix converges in 1-20 on the layouts of every sound run; where
+#: it needs more, the system itself has gone stiff (the full inverse of a nearly singular M_i:
+#: 500 and more at t = 1.2 s of the quick start's scene run on), and the run would crawl
+RETRY_MAXITER = 200
 
 
 class Hyperviscosity(Effect):
@@ -157,7 +162,8 @@ class Hyperviscosity(Effect):
         out, its, ok = self.solve(ctx.stencils.laplacian_stencil(), V, us, c, fluid)
         if not ok:   # a run that goes on crawls at maxiter iterations a step (module docstring)
             raise NumericalBreakdown(
-                f"hyperviscosity: CG did not reach rtol={self.rtol:g} in {its} iterations: the "
+                f"hyperviscosity: CG did not reach rtol={self.rtol:g} in {its} iterations (with "
+                "a fresh factor of the step's matrix for the last of them, where it has one): the "
                 "layout's Laplacian has become too ill-conditioned for the implicit smoothing "
                 "(the full inverse of a nearly singular M_i); a regularizer (regularizer="
                 "adaptive) bounds it")
@@ -228,7 +234,8 @@ class Hyperviscosity(Effect):
             # nearly singular: once, a fresh f64 factor of this step's own matrix (qsolve reads
             # the new solve), so that a breakdown means the system, not a stale preconditioner
             solve = self.factor.refresh(len(f), assemble, "f64")
-            d, last, ok = pcg_columns(matvec, b_d, precond, maxiter=self.maxiter, atol=atol)
+            d, last, ok = pcg_columns(matvec, b_d, precond, atol=atol,
+                                      maxiter=min(self.maxiter, RETRY_MAXITER))
             its += last
         out[f] = u[f] + d
         if self.factor is not None:
