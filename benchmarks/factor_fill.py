@@ -40,9 +40,9 @@ def main() -> None:
         pipe.run(state, ctx)
     for e in pipe.effects:
         f = getattr(e, "factor", None)
-        if f is None or f._matrix is None:
+        if f is None or f.matrix is None:
             continue
-        A = sp.csc_matrix(f._matrix)
+        A = sp.csc_matrix(f.matrix)
         n = A.shape[0]
         print(f"{e.name}: N = {n}, {A.nnz / n:.0f} non-zeros per row, dense {n * n}")
         b = np.random.default_rng(0).standard_normal((n, 2))

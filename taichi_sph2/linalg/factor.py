@@ -112,6 +112,11 @@ class ReusedFactor:
         self._matrix = None  # what the factor was made from (a checkpoint keeps it)
         self._made_precision = self.precision  # ... and in which precision
 
+    @property
+    def matrix(self):
+        """The matrix the kept factor was made from (SciPy CSR, read-only use), or None."""
+        return self._matrix
+
     def due(self, n: int) -> bool:
         return (self._solve is None or n != self._n or self.age >= self.max_age
                 or (self._last_its > self.refactor_iterations
