@@ -9,7 +9,7 @@ import pytest
 
 from helpers import run_job
 from test_projection import _jittered_ops
-from tolerances import (EXACT_REL, HV_RETRY_REL, HV_EQUAL_NOISE_KEPT_ABS, HV_LATTICE_RATE_REL,
+from tolerances import (EXACT_REL, HV_EQUAL_NOISE_KEPT_ABS, HV_LATTICE_RATE_REL, HV_RETRY_REL,
                         HV_MODE_KEPT_MIN, HV_NOISE_KEPT_MAX, HV_ORDER8_MODE_LOSS_RATIO_MAX, HV_SECOND_ORDER_NOISE_KEPT_MIN,
                         HV_SELF_ADJOINT_REL, HV_MATRIX_FREE_REL)
 
@@ -290,7 +290,8 @@ def test_a_solve_that_does_not_converge_is_a_numerical_breakdown():
 def test_a_solve_that_stalls_on_a_stale_factor_is_retried_with_a_fresh_one():
     """A CG that does not converge with the factor of another layout is solved again, once,
     with a fresh f64 factor of this step's matrix (hv_iterations counts both), and does not
-    end the run; the answer is the Jacobi-preconditioned solve's to the tolerance."""
+    end the run; the answer is the assembled reference's (``smooth``, SciPy's CG on the explicit
+    ``V + c L^T V L``) to the tolerance."""
     from types import SimpleNamespace
 
     ops_a, V = _jittered_ops(n=16, jitter=0.3, seed=0)
@@ -304,6 +305,6 @@ def test_a_solve_that_stalls_on_a_stale_factor_is_retried_with_a_fresh_one():
         hv.apply(state, ctx)
     assert ctx.records["hv_converged"] and ctx.records["hv_iterations"] == 2
     assert ctx.records["hv_refactored"] == 1
-    want, _, ok = Hyperviscosity(nu4=1e-4, preconditioner="jacobi", rtol=1e-12).solve(
-        ops_b.stencils.laplacian_stencil(), V, u, 1e-4, kind == 0)
+    L = Hyperviscosity.laplacian(ops_b.stencils)
+    want, _, ok = smooth(L, V, u, 1e-4, rtol=1e-12)
     assert ok and np.abs(state["u_star"] - want).max() <= HV_RETRY_REL * np.abs(u).max()

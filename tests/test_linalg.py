@@ -5,7 +5,7 @@ import pytest
 import taichi as ti
 
 from taichi_sph2.linalg.dense import gauss_jordan, singular_value_range, sym_eig
-from tolerances import FACTOR_F32_COND_EPS, LINALG_REL
+from tolerances import FACTOR_F32_COND_EPS, LINALG_REL, PCG_TRUE_RESIDUAL_REL
 
 
 def _kernel(n):
@@ -170,6 +170,8 @@ def test_a_single_precision_factor_preconditions_cg_to_the_same_double_tolerance
     """precision=f32: the factor's solve is the inverse to ~cond(A) x f32's rounding, and CG
     with it meets the f64 tolerance in about the iterations of the f64 factor (the products and
     residuals stay f64)."""
+    import scipy.sparse as sp
+
     from taichi_sph2.linalg.cg import pcg
     from taichi_sph2.linalg.factor import factorize
 
@@ -182,12 +184,10 @@ def test_a_single_precision_factor_preconditions_cg_to_the_same_double_tolerance
     cond = np.linalg.cond(A.toarray())
     bound = FACTOR_F32_COND_EPS * cond * np.finfo(np.float32).eps
     assert np.abs(s32(b) - want).max() <= bound * np.abs(want).max()
-    import scipy.sparse as sp
-
     B = A + 0.05 * sp.diags(rng.uniform(size=200))   # a later step's matrix: the factor is older
     for solve in (s64, s32):
         x, its, ok = pcg(lambda v: B @ v, b, solve, rtol=1e-12, maxiter=100)
-        assert ok and np.linalg.norm(B @ x - b) <= 1e-12 * np.linalg.norm(b) * (1 + 1e-6)
+        assert ok and np.linalg.norm(B @ x - b) <= PCG_TRUE_RESIDUAL_REL * np.linalg.norm(b)
     its64 = pcg(lambda v: B @ v, b, s64, rtol=1e-12, maxiter=100)[1]
     its32 = pcg(lambda v: B @ v, b, s32, rtol=1e-12, maxiter=100)[1]
     assert its32 <= its64 + 2
@@ -205,7 +205,7 @@ def test_a_refreshed_factor_is_this_steps_f64_factor_and_a_restart_keeps_its_pre
     r = rng.normal(size=60)
     s32 = f.preconditioner(60, lambda: A)
     assert np.abs(A @ s32(r) - r).max() > 1e-12 * np.abs(r).max()   # f32: not exact
-    s64 = f.refresh(60, lambda: A)
+    s64 = f.refresh(lambda: A)
     assert f.refactored and not f.due(60)
     assert np.abs(A @ s64(r) - r).max() <= 1e-10 * np.abs(r).max()
     g = ReusedFactor(backend="superlu")

@@ -47,6 +47,8 @@ def test_lattice_neighbour_counts_by_hand():
     (["+time.dt_max=1"], "time.dt_max"),
     (["+output.every=1"], "output.every"),
     (["+tend=1"], "tend"),
+    (["scheme.hyperviscosity.refactor_cost=-1"], "scheme.hyperviscosity.refactor_cost"),
+    (["scheme.projection.factor_precision=f16"], "scheme.projection.factor_precision"),
 ])
 def test_bad_settings_are_rejected_before_any_work(overrides, key, eight_gib):
     with pytest.raises(ValueError, match=key.replace(".", r"\.")):

@@ -34,6 +34,11 @@ LINALG_REL = 1e-11
 #: product (Higham, Accuracy and Stability, ch. 9); 10 leaves room for the ordering's growth
 #: (one solve of a random SPD matrix of cond 1e2-1e3 here).
 FACTOR_F32_COND_EPS = 10
+#: CG's true residual ||b - A x|| / ||b|| after it stops on its recursive one at rtol 1e-12:
+#: the two drift apart by rounding, ~eps cond(A) per iteration (Greenbaum 1997), ~1e-13 over
+#: the <= 100 iterations of a cond ~1e3 system; 1e-11 is 10x the stopping tolerance, and a
+#: preconditioner that broke CG (or a wrong matrix) leaves O(1e-2) or more.
+PCG_TRUE_RESIDUAL_REL = 1e-11
 
 #: Lattice H0 at large h/dx vs the isotropic continuum moments (docs/operators.md §5.4): the
 #: lattice sum is a midpoint rule, off by 2.4e-4 (2D, h/dx = 6) and 3e-4 (3D, h/dx = 4); at
@@ -192,8 +197,8 @@ STENCIL_REL = 1e-12
 #: K, c chosen so that c K ~ V) is ~1e2, so the two agree to ~1e-11 (measured 7e-14); a lost
 #: transpose or wall row is off by order one.
 HV_MATRIX_FREE_REL = 1e-10
-#: ... and the effect's retried solve (default rtol 1e-8 of ||V u||) against the same reference
-#: at 1e-12: the residual bound over a system of condition ~1e2 gives ~1e-6 of max |u| at most;
+#: ... and the effect's retried solve (default rtol 1e-8 of ||V u||) against the assembled
+#: reference (``smooth``) at 1e-12: the residual bound over a system of condition ~1e2 gives ~1e-6 of max |u| at most;
 #: a retry that kept the stale answer is off by the correction itself (~c K u, order 1e-1 here).
 HV_RETRY_REL = 1e-6
 

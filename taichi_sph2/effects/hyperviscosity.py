@@ -66,8 +66,9 @@ A solve that does not converge in ``maxiter`` iterations (default 2000) is tried
 with a fresh f64 factor of the step's own matrix, for at most ``RETRY_MAXITER`` (200)
 iterations (``hv_iterations`` counts both; a reused or single-precision factor can stall CG on
 the step where a moment matrix turns nearly singular: seen once, the dynamic run at dx = 0.1 at
-t = 0.72 s, max kappa(M) 8000). One that still does not converge is a numerical breakdown (:class:`~taichi_sph2.flags.NumericalBreakdown`: the run ends ``diverged``, naming
-it). It happens where the full inverse of a nearly singular ``M_i`` makes ``L`` stiff beyond
+t = 0.72 s, max kappa(M) 8000). One that still does not converge is a numerical breakdown
+(:class:`~taichi_sph2.flags.NumericalBreakdown`: the run ends ``diverged``, naming it). It
+happens where the full inverse of a nearly singular ``M_i`` makes ``L`` stiff beyond
 what the nested factor captures (``L`` is then far from V-self-adjoint): the dynamic
 Taylor-Green run with ``regularizer=none`` at t = 1.22 s (max kappa(M) 5200, 657 then 2000
 iterations a step, 11 s a step), where ``regularizer=adaptive`` needs 11-17 to t = 2 s.
@@ -100,7 +101,7 @@ class Hyperviscosity(Effect):
                  refactor_iterations: int = 12, refactor_every: int = 50,
                  factor_backend: str = "auto", refactor_cost: float | None = 20.0,
                  factor_precision: str = "f32"):
-        from taichi_sph2.linalg.factor import BACKENDS, PRECISIONS, ReusedFactor
+        from taichi_sph2.linalg.factor import ReusedFactor, check_options
 
         if nu4 is not None and nu8 is not None:
             raise ValueError(f"give nu4 (order 4) or nu8 (order 8), not "
@@ -117,12 +118,8 @@ class Hyperviscosity(Effect):
         if preconditioner not in PRECONDITIONERS:
             raise ValueError(f"preconditioner={preconditioner!r} is not one "
                              f"of {list(PRECONDITIONERS)}")
-        if factor_backend not in BACKENDS:
-            raise ValueError(f"factor_backend={factor_backend!r} is not one "
-                             f"of {list(BACKENDS)}")
-        if factor_precision not in PRECISIONS:
-            raise ValueError(f"factor_precision={factor_precision!r} is not one "
-                             f"of {list(PRECISIONS)}")
+        check_options(factor_backend, factor_precision, refactor_cost,
+                      keys={"backend": "factor_backend", "precision": "factor_precision"})
         for name, v in (("refactor_iterations", refactor_iterations),
                         ("refactor_every", refactor_every)):
             if isinstance(v, bool) or int(v) != v or v < 1:
@@ -212,13 +209,15 @@ class Hyperviscosity(Effect):
                 s = c if q == 1 else np.sqrt(c)
                 return (sp.diags(V[f]) + s * (Lf.T @ sp.diags(V) @ Lf)).tocsr()
 
-            solve = self.factor.preconditioner(len(f), assemble)
             Vf = V[f][:, None]
 
-            def qsolve(R):
-                return np.asarray(solve(np.asfortranarray(R)), dtype=np.float64)
+            def nested(solve):   # Q^-1 (order 4) or (Q V^-1 Q)^-1 = Q^-1 V Q^-1 (order 8)
+                def qsolve(R):
+                    return np.asarray(solve(np.asfortranarray(R)), dtype=np.float64)
 
-            precond = qsolve if q == 1 else (lambda R: qsolve(Vf * qsolve(R)))
+                return qsolve if q == 1 else (lambda R: qsolve(Vf * qsolve(R)))
+
+            precond = nested(self.factor.preconditioner(len(f), assemble))
         full = system(u)                       # (V + c K) u*
         b_d = (Vc * u - full)[f]               # the correction's right-hand side, -c K u*
         if walls:   # the system's right-hand side for u** on the fluid rows: V u* - c K u*_walls
@@ -231,9 +230,9 @@ class Hyperviscosity(Effect):
         last = its
         if not ok and self.factor is not None:
             # a reused (or single-precision) factor can stall CG on the step where an M_i turns
-            # nearly singular: once, a fresh f64 factor of this step's own matrix (qsolve reads
-            # the new solve), so that a breakdown means the system, not a stale preconditioner
-            solve = self.factor.refresh(len(f), assemble, "f64")
+            # nearly singular: once, a fresh f64 factor of this step's own matrix, so that a
+            # breakdown means the system, not a stale preconditioner
+            precond = nested(self.factor.refresh(assemble, "f64"))
             d, last, ok = pcg_columns(matvec, b_d, precond, atol=atol,
                                       maxiter=min(self.maxiter, RETRY_MAXITER))
             its += last

@@ -118,7 +118,7 @@ class OrthogonalProjection(Effect):
                  preconditioner: str = "factor", refactor_iterations: int = 12,
                  refactor_every: int = 50, factor_backend: str = "auto",
                  refactor_cost: float | None = None, factor_precision: str = "f32"):
-        from taichi_sph2.linalg.factor import BACKENDS, PRECISIONS, ReusedFactor
+        from taichi_sph2.linalg.factor import ReusedFactor, check_options
         from taichi_sph2.operators.gmls import MAX_ORDER
 
         if not rho > 0:
@@ -145,12 +145,8 @@ class OrthogonalProjection(Effect):
         if preconditioner not in PRECONDITIONERS:
             raise ValueError(f"preconditioner={preconditioner!r} is not one of "
                              f"{list(PRECONDITIONERS)}")
-        if factor_backend not in BACKENDS:
-            raise ValueError(f"factor_backend={factor_backend!r} is not one of "
-                             f"{list(BACKENDS)}")
-        if factor_precision not in PRECISIONS:
-            raise ValueError(f"factor_precision={factor_precision!r} is not one of "
-                             f"{list(PRECISIONS)}")
+        check_options(factor_backend, factor_precision, refactor_cost,
+                      keys={"backend": "factor_backend", "precision": "factor_precision"})
         for name, v in (("refactor_iterations", refactor_iterations),
                         ("refactor_every", refactor_every)):
             if isinstance(v, bool) or int(v) != v or v < 1:

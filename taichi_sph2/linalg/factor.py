@@ -44,6 +44,21 @@ BACKENDS = ("auto", "cholmod", "superlu")
 PRECISIONS = ("f32", "f64")
 
 
+def check_options(backend=None, precision=None, refactor_cost=None, keys=None) -> None:
+    """Refuse a factor option outside its values (``None``: not checked), naming the key:
+    ``keys`` maps ``backend``/``precision``/``refactor_cost`` to the caller's config key (an
+    effect's ``factor_backend``, ...)."""
+    keys = {"backend": "factor backend", "precision": "factor precision",
+            "refactor_cost": "refactor_cost", **(keys or {})}
+    if backend is not None and backend not in BACKENDS:
+        raise ValueError(f"{keys['backend']}={backend!r} is not one of {list(BACKENDS)}")
+    if precision is not None and precision not in PRECISIONS:
+        raise ValueError(f"{keys['precision']}={precision!r} is not one of {list(PRECISIONS)}")
+    if refactor_cost is not None and not refactor_cost > 0:
+        raise ValueError(f"{keys['refactor_cost']}={refactor_cost} must be > 0 (iterations) "
+                         "or None")
+
+
 def cholmod_available() -> bool:
     try:
         import sksparse.cholmod  # noqa: F401
@@ -58,10 +73,7 @@ def factorize(A, backend: str = "auto", precision: str = "f64"):
     ``name`` the backend that made it."""
     import scipy.sparse as sp
 
-    if backend not in BACKENDS:
-        raise ValueError(f"factor backend={backend!r} is not one of {list(BACKENDS)}")
-    if precision not in PRECISIONS:
-        raise ValueError(f"factor precision={precision!r} is not one of {list(PRECISIONS)}")
+    check_options(backend, precision)
     A = sp.csc_matrix(A)
     if backend == "cholmod" or (backend == "auto" and cholmod_available()):
         from sksparse.cholmod import cholesky
@@ -92,12 +104,7 @@ class ReusedFactor:
         if int(refactor_iterations) < 1 or int(max_age) < 1:
             raise ValueError(f"need refactor_iterations >= 1 (got {refactor_iterations}) and "
                              f"max_age >= 1 (got {max_age})")
-        if backend not in BACKENDS:
-            raise ValueError(f"factor backend={backend!r} is not one of {list(BACKENDS)}")
-        if precision not in PRECISIONS:
-            raise ValueError(f"factor precision={precision!r} is not one of {list(PRECISIONS)}")
-        if refactor_cost is not None and not refactor_cost > 0:
-            raise ValueError(f"refactor_cost={refactor_cost} must be > 0 (iterations) or None")
+        check_options(backend, precision, refactor_cost)
         self.refactor_iterations, self.max_age = int(refactor_iterations), int(max_age)
         self.refactor_cost = None if refactor_cost is None else float(refactor_cost)
         self.precision = precision
@@ -132,13 +139,12 @@ class ReusedFactor:
         self.age += 1
         return self._solve
 
-    def refresh(self, n: int, matrix, precision: str = "f64"):
+    def refresh(self, matrix, precision: str = "f64"):
         """A new factor of this step's ``matrix()`` now, in ``precision`` (default f64), in
         place of the kept one: the retry of a solve that did not converge with a reused or
         single-precision factor. Counts as this step's factor (``refactored``); returns its
         solve."""
-        if precision not in PRECISIONS:
-            raise ValueError(f"factor precision={precision!r} is not one of {list(PRECISIONS)}")
+        check_options(precision=precision)
         self._make(matrix(), precision)
         self.refactored, self.age = True, 1
         return self._solve
