@@ -487,3 +487,29 @@ def test_the_run_step_reaches_the_kalman_policy():
     assert spec.regularizer.keywords.get("dt") is None  # the config leaves it to the run
     _, _, _, ctx = build(spec)
     assert ctx.dt == 2.5e-4 and ctx.ops.reg.dt == 2.5e-4
+
+
+@pytest.mark.parametrize("scene", ["taylor_green", "dam_break", "static_disorder"])
+def test_perturb_jitters_the_fluid_only_seeded_and_within_its_bound(scene):
+    """``scene.perturb`` (PySPH's ``--perturb``, a fraction of dx): each fluid particle moves
+    by at most perturb dx / 2 along each axis (wrapped on a periodic box), the walls stay on
+    their lattice, the same seed gives the same layout, another seed another one, and
+    perturb = 0 leaves the scene's own layout bit for bit."""
+    from taichi_sph2.config.build import _scene_class, _scene_values
+    from taichi_sph2.scenes.base import KINDS, build_scene
+
+    def layout(*extra):
+        cfg = compose_cfg([f"scene={scene}", "debug=tiny", *extra])
+        cls = _scene_class(cfg)
+        return build_scene(cls, _scene_values(cfg, cls), support=2.4)
+
+    ref, a = layout(), layout("scene.perturb=0.2")
+    fluid = ref.kind == KINDS["fluid"]
+    d = ref.domain.min_image_np(a.x - ref.x)
+    assert np.all(np.abs(d[fluid]) <= 0.1 * ref.dx + 1e-15)
+    assert np.abs(d[fluid]).max() > 0.09 * ref.dx   # it does move them (uniform on +-0.1 dx)
+    np.testing.assert_array_equal(a.x[~fluid], ref.x[~fluid])
+    np.testing.assert_array_equal(layout("scene.perturb=0.2").x, a.x)
+    assert not np.array_equal(layout("scene.perturb=0.2", "scene.perturb_seed=1").x, a.x)
+    np.testing.assert_array_equal(layout("scene.perturb=0").x, ref.x)
+    assert np.all(ref.domain.wrap(a.x) == a.x)   # inside the box

@@ -49,9 +49,22 @@ def test_lattice_neighbour_counts_by_hand():
     (["+tend=1"], "tend"),
     (["scheme.hyperviscosity.refactor_cost=-1"], "scheme.hyperviscosity.refactor_cost"),
     (["scheme.projection.factor_precision=f16"], "scheme.projection.factor_precision"),
+    (["scene.perturb=-0.1"], "scene.perturb"),
+    (["scene.perturb=0.6"], "scene.perturb"),
+    (["scene=dam_break", "scene.perturb_seed=-1"], "scene.perturb_seed"),
 ])
 def test_bad_settings_are_rejected_before_any_work(overrides, key, eight_gib):
     with pytest.raises(ValueError, match=key.replace(".", r"\.")):
+        build_spec(compose_cfg(overrides))
+
+
+@pytest.mark.parametrize("overrides,key", [
+    (["scene.dx=inf"], "scene.dx"), (["scene.nu=nan"], "scene.nu"),
+    (["scene=dam_break", "scene.g=inf"], "scene.g"), (["scene.perturb=inf"], "scene.perturb"),
+])
+def test_a_value_that_is_not_finite_is_refused_as_such(overrides, key):
+    """Issue #42: ``scene.dx=inf`` was refused with "must be > 0", which it is."""
+    with pytest.raises(ValueError, match=key.replace(".", r"\.") + "=(inf|nan) must be finite"):
         build_spec(compose_cfg(overrides))
 
 

@@ -50,9 +50,9 @@ def build_spec(cfg: DictConfig):
 
 def _setup(cls, sc: dict, kernel):
     """The scene's particles (a scene with wall layers sizes them by the kernel's support)."""
-    if getattr(cls, "uses_support", False):
-        return cls.setup(sc, support=kernel.support_factor * kernel.h_over_dx)
-    return cls.setup(sc)
+    from taichi_sph2.scenes.base import build_scene
+
+    return build_scene(cls, sc, support=kernel.support_factor * kernel.h_over_dx)
 
 
 def _scene_class(cfg: DictConfig):

@@ -73,6 +73,10 @@ class SceneConf:
     _target_: str = ""
     name: str = ""
     t_end: float = 0.0
+    #: [dx] a seeded jitter of the fluid's initial positions, ``perturb dx U[-1/2, 1/2]^d``
+    #: (0: the scene's own layout, untouched); walls stay on their lattice (:func:`build_scene`)
+    perturb: float = 0.0
+    perturb_seed: int = 0  # [-] the jitter's seed (numpy.random.default_rng)
 
 
 @dataclass
@@ -123,9 +127,39 @@ class Scene:
 
 def positive(name, value, strict=True):
     """Raise ``ValueError`` naming the key unless ``value`` is finite and > 0 (>= 0)."""
-    ok = np.isfinite(value) and (value > 0 if strict else value >= 0)
-    if not ok:
+    if not np.isfinite(value):
+        raise ValueError(f"{name}={value} must be finite")
+    if not (value > 0 if strict else value >= 0):
         raise ValueError(f"{name}={value} must be {'> 0' if strict else '>= 0'}")
+
+
+#: the largest ``scene.perturb`` [dx]: a jitter of half a spacing can put two neighbours on top
+#: of each other (each moves by up to perturb dx / 2 along each axis)
+PERTURB_MAX = 0.5
+
+
+def build_scene(cls, params: dict, support: float | None = None) -> SceneSetup:
+    """The scene's particles, domain and exact solution (NumPy only): ``cls.setup`` (a scene
+    with wall layers sized by ``support``, the kernel's radius in spacings), then the fluid's
+    seeded jitter of ``scene.perturb`` (PySPH's ``--perturb``: a fraction of dx). The one
+    place a run's scene is built: the config build validates with it, the runner runs it."""
+    sc = cls.setup(params, support=support) if getattr(cls, "uses_support", False) \
+        else cls.setup(params)
+    eps = params.get("perturb", 0.0)
+    positive("scene.perturb", eps, strict=False)
+    if eps > PERTURB_MAX:
+        raise ValueError(f"scene.perturb={eps} must be <= {PERTURB_MAX} (a fraction of "
+                         "scene.dx)")
+    seed = params.get("perturb_seed", 0)
+    if isinstance(seed, bool) or int(seed) != seed or seed < 0:
+        raise ValueError(f"scene.perturb_seed={seed} must be an integer >= 0")
+    if eps > 0:
+        fluid = sc.kind == KINDS["fluid"]
+        rng = np.random.default_rng(int(seed))
+        x = sc.x.copy()
+        x[fluid] += eps * sc.dx * rng.uniform(-0.5, 0.5, (int(fluid.sum()), sc.dim))
+        sc.x = sc.domain.wrap(x)
+    return sc
 
 
 def periodic_box_lattice(dx: float, dim: int, lower=-1.0, length=2.0):

@@ -53,11 +53,10 @@ class RunSpec:
 
 def _setup(spec: RunSpec):
     """The scene's particles, domain and exact solution (NumPy only)."""
-    cls = spec.scene_class
-    if getattr(cls, "uses_support", False):  # e.g. wall layers that fill the support
-        return cls.setup(spec.scene_params,
-                         support=spec.kernel.support_factor * spec.kernel.h_over_dx)
-    return cls.setup(spec.scene_params)
+    from taichi_sph2.scenes.base import build_scene
+
+    return build_scene(spec.scene_class, spec.scene_params,
+                       support=spec.kernel.support_factor * spec.kernel.h_over_dx)
 
 
 def _operators(spec, sc, h, dt):
