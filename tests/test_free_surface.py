@@ -248,6 +248,6 @@ def test_clip_pressure_without_a_free_surface_is_refused():
     key would do nothing, so it is refused before any work, naming the key."""
     from taichi_sph2.config.build import build_spec
 
-    with pytest.raises(ValueError, match="scheme.projection.clip_pressure=true: only with a free"):
+    with pytest.raises(ValueError, match="scheme=paper: scheme.projection.clip_pressure=true acts only on a free"):
         build_spec(compose_cfg(["scheme=paper", "scheme.projection.clip_pressure=true"]))
     build_spec(compose_cfg(["scene=dam_break", "scheme.projection.clip_pressure=true"]))

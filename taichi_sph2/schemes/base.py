@@ -66,6 +66,16 @@ class Scheme:
                 "extra_effects": sorted(self.extra_effects)}
 
 
+def needs_exact_velocity(label: str, scene, what: str) -> None:
+    """Refuse (``ValueError``) a scene without an exact velocity field, which ``what`` (the
+    scheme's use of it) needs: the dam break, the cavity and the drop's references give
+    measurements, not a field at every point."""
+    if scene.exact is None or not hasattr(scene.exact, "velocity"):
+        raise ValueError(f"scheme={label}: {what} the scene's exact velocity field, and this "
+                         "scene has none (choose its default scheme, or a scene with an exact "
+                         "flow: scene=taylor_green, scene=static_disorder, ...)")
+
+
 def no_keys_without_a_class(key: str, part) -> None:
     """A component given as keys but no class (``+scheme.hyperviscosity.nu4=1e-5`` with
     ``scheme/hyperviscosity=none``) is refused, naming the sub-group to choose from."""

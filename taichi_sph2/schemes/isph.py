@@ -73,6 +73,7 @@ class ISPH(Scheme):
         if self.collision is not None:
             located_part("scheme.collision", lambda: self._make(self.collision))
         self._projection_class = type(probe)
+        self._projection_probe = probe   # for messages: the option that built it (its values)
         self._clips_pressure = bool(getattr(probe, "clip_pressure", False))
         if not 0.0 <= surface_isolated < surface_interior <= 1.0:
             raise ValueError(f"scheme.surface_isolated={surface_isolated} and "
@@ -100,25 +101,30 @@ class ISPH(Scheme):
             raise ValueError(f"scheme={self.label}: an incompressible flow scheme needs a scene "
                              "with a viscosity and a density (scene physics); this scene has "
                              "none (use scheme=kinematic or scheme=static)")
+        from taichi_sph2.config.options import option_text
+
         if self._clips_pressure and not getattr(scene, "free_surface", False):
-            raise ValueError("scheme.projection.clip_pressure=true: only with a free surface "
-                             "(docs/free_surface.md §3); this scene's pressure is defined up "
-                             "to a constant, so there is nothing to clip")
+            raise ValueError(f"scheme={self.label}: scheme.projection.clip_pressure=true acts "
+                             "only on a free surface (docs/free_surface.md §3), and this "
+                             "scene has none (its pressure is defined up to a constant); use "
+                             "scheme.projection.clip_pressure=false or a scheme without it "
+                             "(scheme=free_surface, or the scene's default)")
         if getattr(scene, "free_surface", False):
-            for part, key in ((self._projection_class, "projection"),
+            for part, key in ((self._projection_probe, "projection"),
                               (self._make(self.shifting, U_max=1.0)
                                if self.shifting is not None else None, "shifting")):
                 if part is not None and not getattr(part, "supports_free_surface", True):
                     hint = (" (its surface-aware form: scheme/shifting=ps_a_ops)"
                             if key == "shifting" else "")
-                    raise ValueError(f"scheme/{key}={part.name}: not available with a free "
-                                     f"surface (docs/free_surface.md){hint}; use "
-                                     "scheme=free_surface")
+                    raise ValueError(f"scheme={self.label}: {option_text('scheme/' + key, part)}"
+                                     " is not available with a free surface "
+                                     f"(docs/free_surface.md){hint}; use scheme=free_surface")
         walls = bool((scene.kind != 0).any())
         if walls and not getattr(self._projection_class, "supports_walls", True):
-            raise ValueError(f"scheme/projection={self._projection_class.name}: wall particles are "
-                             "not supported yet (use scheme/projection=approximate, or "
-                             "scheme=walls)")
+            raise ValueError(f"scheme={self.label}: "
+                             f"{option_text('scheme/projection', self._projection_probe)}: wall "
+                             "particles are not supported yet (use "
+                             "scheme/projection=approximate, or scheme=walls)")
         if getattr(self.support, "framed", False):
             from taichi_sph2.effects.shifting import Shifting
 

@@ -4,7 +4,7 @@ pressure, no solver; the layout (and the regularizer's history) is rebuilt on me
 only unless the regularizer keeps a history (``layout_every_step``). The support may follow
 the tracked deformation (``scheme/support=deformation``)."""
 
-from taichi_sph2.schemes.base import Scheme, deformation_first
+from taichi_sph2.schemes.base import Scheme, deformation_first, needs_exact_velocity
 
 
 class Kinematic(Scheme):
@@ -16,9 +16,8 @@ class Kinematic(Scheme):
         self.layout_every_step = bool(layout_every_step)
 
     def check(self, scene) -> None:
-        if scene.exact is None or not hasattr(scene.exact, "velocity"):
-            raise ValueError(f"scheme={self.label}: the kinematic surrogate advects the particles "
-                             "with the scene's exact velocity, and this scene has none")
+        needs_exact_velocity(self.label, scene, "the kinematic surrogate advects the "
+                             "particles with")
 
     def effects(self, scene) -> list:
         from taichi_sph2.effects.exact_advection import ExactAdvection
