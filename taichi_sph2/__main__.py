@@ -154,7 +154,7 @@ def main(cfg: DictConfig) -> float:
             lock.acquire(out)
         except lock.InUse as exc:
             raise ValueError(f"{key}={exc}") from None
-        cfg = _continued(cfg, hc)
+        cfg, kept = _continued(cfg, hc)
         job = build_run(cfg, out, dir_key=key)
     except (ValueError, OSError) as exc:
         _discard(out, own)  # an invalid config leaves nothing behind that was not there before
@@ -165,6 +165,8 @@ def main(cfg: DictConfig) -> float:
         sys.stderr.write(f"error: {label}{msg}\n")
         _JOBS.append({"status": "invalid", "dir": str(out), "line": f"invalid: {out}: {msg}"})
         return math.nan
+    if kept:   # only now: a refused restart writes nothing, not even this line of the log
+        logging.getLogger("taichi_sph2").info("restart: the run's own overrides %s", " ".join(kept))
     job.progress = not multirun and sys.stderr.isatty()
     try:
         val = job.execute()
@@ -174,15 +176,16 @@ def main(cfg: DictConfig) -> float:
     return val
 
 
-def _continued(cfg: DictConfig, hc) -> DictConfig:
+def _continued(cfg: DictConfig, hc) -> tuple[DictConfig, list[str]]:
     """A ``restart=PATH`` keeps the overrides of the run it continues (its
     ``.hydra/overrides.yaml``): the same scene, scheme and checkpoint cadence without
     repeating them; an override given again on the restart's command line (``scene.t_end``,
     ``output.*``, ``objective.*``, ...) replaces the run's own. ``auto`` (a requeued job, the
-    same command line) and a run without ``.hydra`` are taken as they are."""
+    same command line) and a run without ``.hydra`` are taken as they are. Returns the config
+    and the overrides kept (logged by the caller once the run is valid)."""
     restart = cfg.get("restart")
     if restart is None or str(restart) in ("auto", ""):
-        return cfg
+        return cfg, []
     from hydra import compose
     from hydra.core.override_parser.overrides_parser import OverridesParser
     from omegaconf import OmegaConf
@@ -192,7 +195,7 @@ def _continued(cfg: DictConfig, hc) -> DictConfig:
     sub = Path(str(hc.output_subdir)).parts[0] if hc.output_subdir else ".hydra"  # the run's
     f = checkpoint.run_dir_of(restart) / sub / "overrides.yaml"
     if not f.is_file():
-        return cfg
+        return cfg, []
     try:
         old = [str(o) for o in OmegaConf.load(f)]
         parser = OverridesParser.create()
@@ -200,9 +203,8 @@ def _continued(cfg: DictConfig, hc) -> DictConfig:
         given = {o.key_or_group for o in parser.parse_overrides(new)}
         kept = [o for o, p in zip(old, parser.parse_overrides(old)) if p.key_or_group not in given]
         if not kept:
-            return cfg
-        logging.getLogger("taichi_sph2").info("restart: the run's own overrides %s", " ".join(kept))
-        return compose(config_name=hc.job.config_name, overrides=[*kept, *new])
+            return cfg, []
+        return compose(config_name=hc.job.config_name, overrides=[*kept, *new]), kept
     except Exception as exc:  # Hydra's composition errors: one line, like the command line's
         raise ValueError(f"restart={restart}: the run's overrides ({f}) with this command "
                          f"line do not compose: {type(exc).__name__}: {exc}") from exc

@@ -460,3 +460,21 @@ def test_restart_keeps_the_runs_overrides_and_checkpoints(tmp_path):
     assert sorted(p.name for p in (d / "checkpoints").glob("*.npz")) == [
         "step_00000004.npz", "step_00000005.npz"]
     assert _rows(d) == _rows(ref)
+
+
+@pytest.mark.slow   # two command-line runs (about 15 s)
+def test_a_refused_restart_of_a_run_with_overrides_writes_nothing(tmp_path):
+    """Issue #42: a restart that keeps the run's own overrides and is then refused (a t_end
+    that is not a whole number of steps, a scheme key that differs from the checkpoint's)
+    appended "restart: the run's own overrides ..." to the run's log before the refusal. The
+    line is now written only once the restart is valid: a refusal leaves every file as it was."""
+    d = tmp_path / "run"
+    out = _cli([*TINY, "regularizer=fixed", "output.checkpoint_every=0.001",
+                f"hydra.run.dir={d}"], tmp_path)
+    assert out.returncode == 0, out.stderr[-3000:]
+    before = {p: p.read_bytes() for p in d.rglob("*") if p.is_file()}
+    for bad in ("scene.t_end=0.0045", "scheme.projection.rtol=1e-6"):
+        out = _cli([f"restart={d}", bad], tmp_path)
+        assert out.returncode == 2, (bad, out.stderr[-2000:])
+        assert len(out.stderr.splitlines()) == 1, out.stderr
+        assert {p: p.read_bytes() for p in d.rglob("*") if p.is_file()} == before, bad
