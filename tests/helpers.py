@@ -1,6 +1,13 @@
-"""Compose the package's Hydra config and run a job in-process (tests only)."""
+"""Compose the package's Hydra config and run a job in-process (tests only).
+
+``SPH2_TEST_NUDGE=1e-12`` (an environment variable, for scripts/machine_variants.py): every
+config composed here gets ``scene.perturb`` of that many spacings (unless the test sets its
+own), so the whole suite runs on initial layouts nudged by a seeded jitter far below any
+physical scale: the goldens and the tests' bounds must hold for it as they hold on another
+machine (tests/tolerances.py)."""
 
 import json
+import os
 from pathlib import Path
 from unittest import mock
 
@@ -15,8 +22,21 @@ def compose_cfg(overrides=(), hydra=False):
     from taichi_sph2.config.schema import register
 
     register()
+    overrides = list(overrides) + nudge_overrides(overrides)
     with initialize_config_dir(version_base="1.3", config_dir=CONF):
-        return compose("config", overrides=list(overrides), return_hydra_config=hydra)
+        return compose("config", overrides=overrides, return_hydra_config=hydra)
+
+
+def nudge() -> float:
+    """The ``SPH2_TEST_NUDGE`` of this process, in spacings (0: none)."""
+    return float(os.environ.get("SPH2_TEST_NUDGE", "0") or 0)
+
+
+def nudge_overrides(overrides=()) -> list[str]:
+    """``["scene.perturb=<nudge>"]`` under ``SPH2_TEST_NUDGE`` unless the overrides set it."""
+    if not nudge() or any(str(o).startswith("scene.perturb=") for o in overrides):
+        return []
+    return [f"scene.perturb={nudge():.17g}"]
 
 
 def run_job(tmp_path, overrides=()):

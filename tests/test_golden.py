@@ -9,11 +9,7 @@ tier checks one case per scene and scheme and two API cases; the slow tier check
 import sys
 from pathlib import Path
 
-import numpy as np
-import pandas as pd
 import pytest
-
-from tolerances import GOLDEN_ABS, GOLDEN_REL, GOLDEN_RESIDUAL_REL, GOLDEN_SOLVER_REL
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
 import make_golden as G  # noqa: E402
@@ -51,36 +47,8 @@ def test_every_scene_and_every_scheme_has_golden_cases():
 
 @pytest.mark.parametrize("case", CASES, ids=G.case_id)
 def test_numbers_match_the_golden_outputs(case):
-    path = G.path_of(case)
-    if not path.exists():
-        pytest.fail(f"{path.name} is missing: python scripts/make_golden.py --add")
-    rel = GOLDEN_SOLVER_REL if G.tolerance(case) == "solver" else GOLDEN_REL
-    if case[0] == "run":
-        ref = pd.read_csv(path)
-        got = pd.read_csv(pd.io.common.StringIO(G.run_metrics(*case[1:]).to_csv(index=False)))
-        solver = G.tolerance(case) == "solver"
-        if solver:   # records new since the file (written before issue #28, to show its
-            # numbers unchanged): the factor preconditioners' refactor flags and the count of
-            # grown GMLS supports (zero in these runs: the values of every other column say so)
-            assert "gmls_grown" not in got or (got["gmls_grown"] == 0).all()
-            got = got[[c for c in got.columns
-                       if not (c.endswith("_refactored") or c == "gmls_grown")]]
-        assert list(got.columns) == list(ref.columns)
-        assert len(got) == len(ref)
-        for c in ref.columns:
-            if solver and c.endswith(("_iterations", "_residual", "_refactored")):
-                continue   # another preconditioner's reports (tolerances.GOLDEN_SOLVER_REL)
-            if ref[c].dtype.kind in "fi":
-                rtol = max(rel, GOLDEN_RESIDUAL_REL) if c.endswith("_residual") else rel
-                # solver cases: normwise, relative to the column's largest value
-                atol = max(GOLDEN_ABS, rel * float(np.nanmax(np.abs(ref[c]), initial=0.0))) \
-                    if solver else GOLDEN_ABS
-                np.testing.assert_allclose(got[c], ref[c], rtol=rtol, atol=atol, err_msg=c)
-            else:
-                assert got[c].tolist() == ref[c].tolist(), c
-    else:
-        ref = np.load(path)
-        got = G.api_outputs(*case[1:])
-        for k in G.FIELDS:   # atol: the last bits of the field's largest entries (tolerances)
-            atol = max(GOLDEN_ABS, rel * float(np.nanmax(np.abs(ref[k]), initial=0.0)))
-            np.testing.assert_allclose(got[k], ref[k], rtol=rel, atol=atol, err_msg=k)
+    """Each case within its tolerance of its file (the rule: make_golden.mismatches, which
+    scripts/machine_variants.py applies to the same cases on other SIMD paths, threads and
+    a nudged layout)."""
+    bad = G.mismatches(case, G.outputs(case))
+    assert not bad, "; ".join(bad)
