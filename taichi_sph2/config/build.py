@@ -34,7 +34,7 @@ def build_spec(cfg: DictConfig):
     regularizer = build(cfg.regularizer, "regularizer")
     reg_obj = bind_regularizer(regularizer, cls.dim)  # its options' checks
     scheme = build(cfg.scheme, "scheme")
-    scheme.check(scene)
+    _check_fits(scheme, scene)
     effects = scheme.pipeline(scene)
     spec = RunSpec(
         scene=sc["name"], scene_params=sc, scene_class=cls, scheme=scheme, kernel=kernel,
@@ -46,6 +46,17 @@ def build_spec(cfg: DictConfig):
     spec.objective = objective(cfg)
     _check_scene(spec, scene, reg_obj, effects, spec.objective)
     return spec, rt
+
+
+def _check_fits(scheme, scene) -> None:
+    """The scheme's refusal of the scene, a part named by its config option."""
+    from taichi_sph2.config.options import option_text
+    from taichi_sph2.schemes.base import RefusedPart
+
+    try:
+        scheme.check(scene)
+    except RefusedPart as exc:
+        raise ValueError(exc.render(option_text)) from exc
 
 
 def _setup(cls, sc: dict, kernel):

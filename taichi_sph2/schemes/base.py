@@ -66,6 +66,20 @@ class Scheme:
                 "extra_effects": sorted(self.extra_effects)}
 
 
+class RefusedPart(ValueError):
+    """A scheme's refusal that names one of its parts: ``template`` holds ``{option}``, which
+    the config build fills with the config option that built ``part`` in ``group``
+    (``scheme/projection=orthogonal_gmls``, :func:`taichi_sph2.config.options.option_text`:
+    the config layer reads conf/, a scheme does not). Without it, the part's class name."""
+
+    def __init__(self, template: str, group: str, part):
+        self.template, self.group, self.part = template, group, part
+        super().__init__(template.format(option=f"{group}={type(part).__name__}"))
+
+    def render(self, option_text) -> str:
+        return self.template.format(option=option_text(self.group, self.part))
+
+
 def needs_exact_velocity(label: str, scene, what: str) -> None:
     """Refuse (``ValueError``) a scene without an exact velocity field, which ``what`` (the
     scheme's use of it) needs: the dam break, the cavity and the drop's references give

@@ -23,7 +23,8 @@ default, docs/isph.md §1.4), ``shifted`` (the paper's with PS-A shifting) and `
 (the lid-driven cavity's: the PPE by AMG-preconditioned GMRES and PS-A shifting of the fluid).
 """
 
-from taichi_sph2.schemes.base import Scheme, deformation_first, located_part, no_keys_without_a_class
+from taichi_sph2.schemes.base import (RefusedPart, Scheme, deformation_first, located_part,
+                                      no_keys_without_a_class)
 
 
 def _keywords(part) -> set:
@@ -101,8 +102,6 @@ class ISPH(Scheme):
             raise ValueError(f"scheme={self.label}: an incompressible flow scheme needs a scene "
                              "with a viscosity and a density (scene physics); this scene has "
                              "none (use scheme=kinematic or scheme=static)")
-        from taichi_sph2.config.options import option_text
-
         if self._clips_pressure and not getattr(scene, "free_surface", False):
             raise ValueError(f"scheme={self.label}: scheme.projection.clip_pressure=true acts "
                              "only on a free surface (docs/free_surface.md §3), and this "
@@ -116,15 +115,14 @@ class ISPH(Scheme):
                 if part is not None and not getattr(part, "supports_free_surface", True):
                     hint = (" (its surface-aware form: scheme/shifting=ps_a_ops)"
                             if key == "shifting" else "")
-                    raise ValueError(f"scheme={self.label}: {option_text('scheme/' + key, part)}"
-                                     " is not available with a free surface "
-                                     f"(docs/free_surface.md){hint}; use scheme=free_surface")
+                    raise RefusedPart(f"scheme={self.label}: {{option}} is not available with "
+                                      f"a free surface (docs/free_surface.md){hint}; use "
+                                      "scheme=free_surface", "scheme/" + key, part)
         walls = bool((scene.kind != 0).any())
         if walls and not getattr(self._projection_class, "supports_walls", True):
-            raise ValueError(f"scheme={self.label}: "
-                             f"{option_text('scheme/projection', self._projection_probe)}: wall "
-                             "particles are not supported yet (use "
-                             "scheme/projection=approximate, or scheme=walls)")
+            raise RefusedPart(f"scheme={self.label}: {{option}}: wall particles are not "
+                              "supported yet (use scheme/projection=approximate, or "
+                              "scheme=walls)", "scheme/projection", self._projection_probe)
         if getattr(self.support, "framed", False):
             from taichi_sph2.effects.shifting import Shifting
 
