@@ -6,6 +6,7 @@ defaults:
   - shifting: none
   - reorder: none
   - collision: none
+  - integrator: euler
   - _self_
 # The scheme that carries the dynamic Taylor-Green run past the paper's breakdown without
 # moving a particle (docs/isph.md §1.4): each particle's support follows its deformation, the

@@ -6,6 +6,7 @@ defaults:
   - shifting: none
   - reorder: none
   - collision: none
+  - integrator: euler
   - _self_
 # Flows with a free surface (docs/free_surface.md): the paper's projection with p = 0 on the
 # free-surface particles (the smallest eigenvalue of the renormalization matrix and a scan

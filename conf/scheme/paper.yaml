@@ -6,6 +6,7 @@ defaults:
   - shifting: none
   - reorder: none
   - collision: none
+  - integrator: euler
   - _self_
 # The paper's scheme (docs/isph.md §1): the isotropic support, the approximate projection (the
 # PPE on the SPH(2) Laplacian, BiCGSTAB), no numerical dissipation, no shifting. The dynamic

@@ -6,6 +6,7 @@ defaults:
   - shifting: ps_a
   - reorder: none
   - collision: none
+  - integrator: euler
   - _self_
 # Flows with wall particles (the lid-driven cavity, docs/walls.md): the paper's projection with
 # the PPE by AMG-preconditioned GMRES (2.3x faster than Jacobi-BiCGSTAB there, docs/walls.md

@@ -29,6 +29,7 @@ GROUP_PURPOSE = {
     "scheme/shifting": "particle shifting",
     "scheme/reorder": "particle reordering by cell (memory locality)",
     "scheme/collision": "particle collisions (impacts on walls and between particles)",
+    "scheme/integrator": "the positions' time integration (first order, or predictor-corrector)",
     "time": "the time step",
     "output": "metrics cadence, output times, snapshot formats and cadence, checkpoints",
     "objective": "what a run returns to a sweeper (hydra/sweeper=optuna)",
@@ -46,7 +47,7 @@ GROUP_PACKAGE = {"regularizer": "taichi_sph2.regularizers", "kernel": "taichi_sp
 SUMMARISED = ("scene", "scheme")
 #: the order of the groups in the help (the rest after, alphabetically)
 ORDER = ("scene", "scheme", "scheme/support", "scheme/projection", "scheme/hyperviscosity",
-         "scheme/shifting", "scheme/reorder", "scheme/collision", "regularizer", "kernel", "time", "output",
+         "scheme/shifting", "scheme/reorder", "scheme/collision", "scheme/integrator", "regularizer", "kernel", "time", "output",
          "objective", "runtime", "neighbors", "experiment", "sweep", "debug", "debug_scene",
          "launcher")
 WIDTH = 92

@@ -31,6 +31,7 @@ def group_classes() -> dict[str, list[tuple[str, type, tuple, bool]]]:
     from taichi_sph2.effects.exact_projection import ExactProjection
     from taichi_sph2.effects.hyperviscosity import Hyperviscosity
     from taichi_sph2.effects.orthogonal_projection import OrthogonalProjection
+    from taichi_sph2.effects.predictor_corrector import PredictorCorrector
     from taichi_sph2.effects.pressure_projection import PressureProjection
     from taichi_sph2.effects.reorder import Reorder
     from taichi_sph2.effects.shifting import Shifting
@@ -59,6 +60,7 @@ def group_classes() -> dict[str, list[tuple[str, type, tuple, bool]]]:
         "scheme/shifting": [("shifting", Shifting, ("U_max",), True)],
         "scheme/collision": [("collision", Collision, (), True)],
         "scheme/reorder": [("reorder", Reorder, (), True)],
+        "scheme/integrator": [("predictor_corrector", PredictorCorrector, (), True)],
         "time": [("time", TimeStepping, (), False)],
         "output": [("output", OutputSettings, (), False)],
         "runtime": [("runtime", RuntimeConfig, (), False)],

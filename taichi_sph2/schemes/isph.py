@@ -8,8 +8,10 @@
 ``support`` (the operators' support, docs/operators.md §9), ``projection`` (the pressure
 solve: ``approximate``, the paper's PPE on the SPH(2) Laplacian, docs/isph.md §4.1-4.5;
 ``exact``, §4.6; ``orthogonal``, §4.7), ``hyperviscosity`` (none, order 4 or 8, §3.1-3.2),
-``shifting`` (none or PS-A, §7), ``reorder`` (none or a cell order, §8) and ``collision``
-(none or the particle collisions of Kruisbrink et al. 2018, docs/free_surface.md §4.2). The physics
+``shifting`` (none or PS-A, §7), ``reorder`` (none or a cell order, §8), ``collision``
+(none or the particle collisions of Kruisbrink et al. 2018, docs/free_surface.md §4.2) and
+``integrator`` (``euler``: ``position_update``, first order; ``predictor_corrector``: the
+operators on ``x* = x^n + dt u^n`` and the trapezoidal positions, §6.1). The physics
 (viscosity, density, the velocity scale of the shifting, gravity) is the scene's
 (``SceneSetup.physics``); wall particles (``kind``) bring the wall velocity, a free surface
 (``SceneSetup.free_surface``) its detection and the pressure's Dirichlet rows
@@ -40,7 +42,7 @@ class ISPH(Scheme):
     name = "isph"
 
     def __init__(self, support=None, projection=None, hyperviscosity=None, shifting=None,
-                 reorder=None, collision=None, label: str = "isph", layout_diagnostics: str = "sample_steps",
+                 reorder=None, collision=None, integrator=None, label: str = "isph", layout_diagnostics: str = "sample_steps",
                  correction_gradient: str = "sph2", extra_effects: dict | None = None,
                  surface_isolated: float = 0.0, surface_interior: float = 0.75,
                  surface_sparse: float = 0.0):
@@ -50,7 +52,7 @@ class ISPH(Scheme):
         from taichi_sph2.effects.pressure_projection import PressureProjection
 
         parts = dict(projection=projection, hyperviscosity=hyperviscosity, shifting=shifting,
-                     collision=collision)
+                     collision=collision, integrator=integrator)
         for key, part in parts.items():
             no_keys_without_a_class(key, part)
         if projection is None or (hasattr(projection, "keys") and not len(projection)):
@@ -59,6 +61,7 @@ class ISPH(Scheme):
         self.hyperviscosity = hyperviscosity or None
         self.shifting = shifting or None
         self.collision = collision or None
+        self.integrator = integrator or None   # None: position_update (first order)
         self.layout_diagnostics = layout_diagnostics
         self.correction_gradient = correction_gradient
         # the options are the effects' own: build one of each now, so a bad value fails here
@@ -73,6 +76,8 @@ class ISPH(Scheme):
             located_part("scheme.shifting", lambda: self._make(self.shifting, U_max=1.0))
         if self.collision is not None:
             located_part("scheme.collision", lambda: self._make(self.collision))
+        if self.integrator is not None:
+            located_part("scheme.integrator", lambda: self._make(self.integrator))
         self._projection_class = type(probe)
         self._projection_probe = probe   # for messages: the option that built it (its values)
         self._clips_pressure = bool(getattr(probe, "clip_pressure", False))
@@ -146,7 +151,9 @@ class ISPH(Scheme):
         from taichi_sph2.effects.wall_velocity import WallVelocity
 
         phys = scene.physics
-        out = [Layout(diagnostics=self.layout_diagnostics)]
+        integrator = self._make(self.integrator) if self.integrator is not None else None
+        out = integrator.head() if integrator is not None else []
+        out.append(Layout(diagnostics=self.layout_diagnostics))
         if (scene.kind != 0).any():
             out.append(WallVelocity())
         if getattr(scene, "free_surface", False):
@@ -168,7 +175,7 @@ class ISPH(Scheme):
             out.append(PressureCorrection(rho=phys.rho, gradient=self.correction_gradient))
         if self.collision is not None:
             out.append(self._make(self.collision))
-        out.append(PositionUpdate())
+        out += integrator.tail() if integrator is not None else [PositionUpdate()]
         if self.shifting is not None:
             out.append(self._make(self.shifting, U_max=phys.U))
         return out
@@ -179,5 +186,7 @@ class ISPH(Scheme):
                    hyperviscosity=None if self.hyperviscosity is None
                    else getattr(self._make(self.hyperviscosity), "order", None),
                    shifting=self.shifting is not None,
-                   collision=self.collision is not None)
+                   collision=self.collision is not None,
+                   integrator=getattr(self._make(self.integrator), "name", "euler")
+                   if self.integrator is not None else "euler")
         return out
