@@ -204,17 +204,31 @@ def test_sigint_checkpoint_restarts_to_the_uninterrupted_rows(tmp_path):
     assert len(list((d / ".hydra").glob("restart_*/config.yaml"))) == 1
 
 
-def test_launcher_signal_stops_at_a_checkpoint_then_reaches_the_launcher(tmp_path):
+def test_launcher_signal_stops_at_a_checkpoint_then_reaches_the_launcher(tmp_path, monkeypatch):
     """submitit's timeout/preemption signal (SIGUSR2, or USR1): the run stops at a
-    checkpoint, writes result.json, then the launcher's handler runs (it requeues the job)."""
-    import threading
+    checkpoint, writes result.json, then the launcher's handler runs (it requeues the job).
+    The signal comes at the run's 10th step (a timer raced the job's setup on a loaded
+    machine: the signal came before the run's handler was in place and the run went on)."""
+    from taichi_sph2.simulation import runner
 
     calls = []
+    real = runner.run
+
+    def run(spec, **kw):
+        inner = kw.get("on_step")
+
+        def on_step(step, t):
+            if step == 10:
+                os.kill(os.getpid(), signal.SIGUSR2)
+            if inner:
+                inner(step, t)
+        return real(spec, **{**kw, "on_step": on_step})
+
+    monkeypatch.setattr(runner, "run", run)
     old = signal.signal(signal.SIGUSR2, lambda s, f: calls.append(s))
     try:
-        threading.Timer(1.0, os.kill, (os.getpid(), signal.SIGUSR2)).start()
-        res, _ = run_job(tmp_path, ["scene=taylor_green_kinematic", "scene.dx=0.125", "scene.t_end=2",
-                                    "output.checkpoint_every=10"])
+        res, _ = run_job(tmp_path, ["scene=taylor_green_kinematic", "scene.dx=0.125",
+                                    "scene.t_end=2", "output.checkpoint_every=10"])
     finally:
         signal.signal(signal.SIGUSR2, old)
     assert calls == [signal.SIGUSR2]

@@ -498,12 +498,15 @@ def test_perturb_jitters_the_fluid_only_seeded_and_within_its_bound(scene):
     from taichi_sph2.config.build import _scene_class, _scene_values
     from taichi_sph2.scenes.base import KINDS, build_scene
 
-    def layout(*extra):
-        cfg = compose_cfg([f"scene={scene}", "debug=tiny", *extra])
+    def layout(*extra, own=False):   # own: the scene's setup alone, without build_scene
+        cfg = compose_cfg([f"scene={scene}", "debug=tiny", "scene.perturb=0", *extra])
         cls = _scene_class(cfg)
-        return build_scene(cls, _scene_values(cfg, cls), support=2.4)
+        params = _scene_values(cfg, cls)
+        if own:
+            return cls.setup(params, support=2.4) if cls.uses_support else cls.setup(params)
+        return build_scene(cls, params, support=2.4)
 
-    ref, a = layout(), layout("scene.perturb=0.2")
+    ref, a = layout(own=True), layout("scene.perturb=0.2")
     fluid = ref.kind == KINDS["fluid"]
     d = ref.domain.min_image_np(a.x - ref.x)
     assert np.all(np.abs(d[fluid]) <= 0.1 * ref.dx + 1e-15)
