@@ -161,9 +161,10 @@ def test_overlays_compose(group):
                     got = (spec.scene_params[key] if g == "scene"
                            else _constructor_kwargs(_node(cfg1, g))[key])
                     assert float(got) == float(v[0]), (option, k, got)
-                else:          # a group choice: the node is that option's
+                else:          # a group choice: the node is that option's (an empty
+                    # option, such as scheme/integrator=euler, has no _target_ on either side)
                     want = _node(compose_cfg([f"{k}={v[0]}"]), k)
-                    assert _node(cfg1, k)._target_ == want._target_, (option, k)
+                    assert _node(cfg1, k).get("_target_") == want.get("_target_"), (option, k)
         if group == "launcher":
             plugin = {"joblib": "JoblibLauncher", "submitit_local": "submitit_launcher.LocalLauncher",
                       "slurm": "submitit_launcher.SlurmLauncher", "ray": "RayLauncher"}[option]
