@@ -25,7 +25,7 @@ from .figures.timeseries import BREAKDOWN, component_errors, error_timeseries
 
 log = logging.getLogger("analysis")
 #: columns of report.md's run summary (the full err_summary is linked as CSV)
-SUMMARY_ERRORS = ("err_grad_vx", "err_lap_vx", "err_grad_p")
+SUMMARY_ERRORS = ("err_u", "err_grad_vx", "err_lap_vx", "err_grad_p")   # err_u: the README's headline
 #: tables wider than this are linked from report.md, not shown
 MD_MAX_COLS = 12
 
@@ -50,15 +50,22 @@ def build_report(paths, out_dir, t_fields: float = 0.29, t_cost: float | None = 
     """Collect, write every table and figure, and return what was written."""
     style.apply()
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    missing = [str(p) for p in paths if not Path(p).is_dir()]
+    if missing:   # before anything is written (no report folder below a path that is not there)
+        raise SystemExit(f"error: no such run or sweep directory: {', '.join(missing)}")
     runs, metrics = collect(paths)
     if runs.empty:
-        raise SystemExit(f"no runs found below {', '.join(map(str, paths))} "
+        raise SystemExit(f"error: no runs found below {', '.join(map(str, paths))} "
                          "(looked for result.json, metrics.csv or .hydra/)")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise SystemExit(f"error: cannot write the report folder {out}: "
+                         f"{exc.strerror or exc}") from None
     written: dict = {"tables": {}, "figures": {}, "notes": {}, "skipped": []}
     summary = tables.err_summary(runs, metrics)
     _csv(tables.readable_summary(summary, SUMMARY_ERRORS), out / "summary.csv", written, "summary",
-         "One row per run: status, t_fail and the relative L2 errors and median lambda at the "
+         "One row per run: status, t_fail, ERR u and the relative L2 errors and median lambda at the "
          "scene's last common output time t (the last one every ok run reached).")
     _csv(summary, out / "err_summary.csv", written, "err_summary",
          "Every run at every output time: errors, percentiles, lambda and kappa statistics.")

@@ -92,9 +92,22 @@ def test_diverged_run_is_reported_not_fatal(sweep):
 def test_empty_directory_gives_a_clear_message(tmp_path):
     with pytest.raises(SystemExit, match="no runs found"):
         build_report([tmp_path], tmp_path / "r")
+    assert not (tmp_path / "r").exists()   # nothing written for a refused report
     out = subprocess.run([sys.executable, "-m", "analysis", "report", str(tmp_path)],
                          capture_output=True, text=True)
     assert out.returncode != 0 and "no runs found" in out.stderr
+
+
+def test_a_path_that_is_not_there_is_one_line_and_writes_nothing(tmp_path):
+    """Issue #41: ``taichi-sph2-report /missing`` made /missing/report (or, where it could
+    not, printed a traceback) before it said that no runs were found."""
+    missing = tmp_path / "missing"
+    out = subprocess.run([sys.executable, "-m", "analysis", "report", str(missing)],
+                         capture_output=True, text=True)
+    assert out.returncode != 0, out.stderr
+    assert out.stderr.strip().splitlines() == [
+        f"error: no such run or sweep directory: {missing}"], out.stderr
+    assert not missing.exists()
 
 
 def test_codes_pareto_marks_the_front_over_all_codes_per_panel():
@@ -199,3 +212,16 @@ def test_free_surface_table_on_constructed_runs():
     assert (dam["T"], dam.front, dam.err_front) == (1.0, 1.5, 0.1)
     assert (dam.surface_cond_max, dam.surface_cond_inf_rows, dam.surface_lam_median) == (9.0, 1, 0.2)
     assert dam.status == "diverged" and dam.t_last == 0.2
+
+
+def test_summary_carries_err_u_of_the_run(tmp_path):
+    """Issue #41: summary.csv had no ERR u, the README's headline metric; it now has the
+    run's own err_u at the summary's time."""
+    from helpers import run_job
+
+    run_job(tmp_path / "run", ["debug=tiny"])
+    build_report([tmp_path / "run"], tmp_path / "report")
+    s = pd.read_csv(tmp_path / "report" / "summary.csv")
+    own = pd.read_csv(tmp_path / "run" / "metrics.csv")
+    ref = own[np.isclose(own["t"], s["t"].iloc[0])]["err_u"].iloc[0]
+    assert s["err_u"].iloc[0] == pytest.approx(ref, rel=1e-12) and ref > 0
