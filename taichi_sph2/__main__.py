@@ -40,7 +40,8 @@ an unknown group option, a bad flag) are one ``error: ...`` line and exit 2 as w
 stderr is held until the first job starts and its message folded into that line (what it
 printed before a job that starts is passed on as it was). The last log
 line of a run gives its status, the simulated time reached, the reason, the final errors and
-the wall time. On a terminal a single run shows its progress on stderr.
+the wall time. On a terminal a single run shows its progress on stderr; elsewhere (a sweep, a
+log file) each run logs a ``progress:`` line every 10 % of its steps.
 
 A ``restart=PATH`` keeps the overrides of the run it continues (its ``.hydra/overrides.yaml``:
 scene, scheme, checkpoint cadence, ...); those given again on its command line win.
@@ -167,7 +168,8 @@ def main(cfg: DictConfig) -> float:
         return math.nan
     if kept:   # only now: a refused restart writes nothing, not even this line of the log
         logging.getLogger("taichi_sph2").info("restart: the run's own overrides %s", " ".join(kept))
-    job.progress = not multirun and sys.stderr.isatty()
+    # a bar on a terminal (a single run), else progress lines in the log (docs/user_guide.md)
+    job.progress = "bar" if not multirun and sys.stderr.isatty() else "log"
     try:
         val = job.execute()
     finally:

@@ -24,7 +24,7 @@ class Job:
     out_dir: Path
     spec: object
     runtime_cfg: object
-    progress: bool = False  # a rich progress bar on stderr (single runs on a terminal)
+    progress: str = "off"  # bar (a terminal), log (progress lines in the log) or off (io/progress.py)
     status: str | None = None  # set by execute: one of STATUSES
     line: str = ""  # the run's last log line (status, t reached, reason, errors, wall time)
     restart: Path | None = None  # the checkpoint this job continues from (None: a fresh run)

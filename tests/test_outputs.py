@@ -216,6 +216,11 @@ def test_ok_run_exits_0_and_its_last_line_tells_time_errors_and_wall(tmp_path):
     last = _last_line(out)
     assert "ok at t=0.005 of 0.005" in last and "err_grad_vx=" in last
     assert "err_lap_vx=" in last and " s;" in last and "wall" in last
+    # not a terminal: progress lines in the run's log (issue #41), one per step here (5 steps,
+    # a line every 10 % of them rounds to every step), the last at 100 %
+    prog = [ln for ln in (tmp_path / "ok" / "taichi_sph2.log").read_text().splitlines()
+            if "progress: t = " in ln]
+    assert len(prog) == 5 and "(100 %)" in prog[-1] and "steps/s, ETA" in prog[-1], prog
 
 
 def test_diverged_run_exits_3_and_its_last_line_gives_t_fail_and_reason(tmp_path):
@@ -393,3 +398,27 @@ def test_run_dir_lock_is_reentrant_removed_at_the_end_and_spares_lockless_file_s
     assert len(caplog.records) == 1 and "no file locks" in caplog.records[0].getMessage()
     lock.release(d)
     assert not (d / ".lock").exists()
+
+
+def test_progress_lines_every_tenth_of_the_steps_from_a_restart_on(caplog):
+    """``log`` mode (io/progress.py): a line at every 10 % of the run's steps and at its last,
+    counted from the step a restart starts at; nothing in ``off`` mode."""
+    import logging
+
+    from taichi_sph2.io.progress import RunProgress
+
+    def lines(mode, first):
+        caplog.clear()
+        bar = RunProgress(mode)
+        bar.start({"n_steps": 40, "dt": 0.025})
+        with caplog.at_level(logging.INFO, logger="taichi_sph2"):
+            for step in range(first, 41):
+                bar.step(step, step * 0.025)
+        return [r.getMessage() for r in caplog.records if "progress:" in r.getMessage()]
+
+    got = lines("log", 0)
+    assert [g.split("(")[1].split(")")[0] for g in got] == [f"{k} %" for k in range(10, 101, 10)]
+    assert got[0].startswith("progress: t = 0.1 / 1 (10 %)")
+    assert len(lines("log", 20)) == 5 and lines("off", 0) == []
+    with pytest.raises(ValueError, match="progress mode"):
+        RunProgress("loud")
