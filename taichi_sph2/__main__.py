@@ -129,7 +129,22 @@ def _one_line(text: str) -> str:
     if options is not None and parts:
         parts[-1] += " " + ", ".join(options)
     msg = "; ".join(parts) or "invalid command line"
-    return "error: " + re.sub(r"\s+", " ", msg)
+    better = _unknown_key(msg)
+    return "error: " + re.sub(r"\s+", " ", better or msg)
+
+
+def _unknown_key(msg: str) -> str | None:
+    """Hydra's "Could not override 'scene.dxx'; To append to your config use +scene.dxx=...;
+    Key 'dxx' not in 'TaylorGreenConf'" as what the user typed, the node's valid options and
+    the closest one (its advice to append would add a key no code reads, and the class is
+    internal); None where the message is another."""
+    m = re.search(r"Could not override '([\w./]+)'", msg)
+    if not m or "To append to your config" not in msg:
+        return None
+    from taichi_sph2.config.options import unknown_key
+
+    cls = re.search(r"Key '\w+' not in '(\w+)'", msg)
+    return unknown_key(m.group(1), cls.group(1) if cls else None)
 
 
 @hydra.main(version_base="1.3", config_path=_config_dir(), config_name="config")

@@ -47,6 +47,22 @@ def test_hydra_errors_are_one_line_without_schema_names(tmp_path, args, names):
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.parametrize("args,typed,means", [
+    (["scene.dxx=0.1"], "scene.dxx", "did you mean scene.dx?"),
+    (["regulariser=adaptive"], "regulariser", "did you mean regularizer?"),
+    (["scheme.projection.rtoll=1"], "scheme.projection.rtoll", "scheme.projection.rtol?"),
+])
+def test_a_misspelt_key_or_group_names_what_was_typed_and_the_way_out(tmp_path, args, typed,
+                                                                      means):
+    """Issue #41: Hydra answered "To append to your config use +scene.dxx=0.1 ... Key 'dxx'
+    not in 'TaylorGreenConf'": advice that adds a key no code reads, an internal class name,
+    no valid keys. Now: what was typed, the node's options (or the groups), the closest one."""
+    line = _one_error_line(_cli([*args, "debug=tiny"], cwd=tmp_path))
+    assert typed in line and means in line, line
+    assert "+" not in line and "Conf'" not in line and "To append" not in line, line
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_an_unknown_option_lists_the_real_options(tmp_path):
     """The one line of an unknown group option still says what is allowed (the options of the
     group, without the schema's ``base_kernel``)."""

@@ -76,3 +76,42 @@ def option_text(group: str, part) -> str:
     if found:
         return f"{group}={' or '.join(found)}"
     return f"{group} (one of {', '.join(options(group))})"
+
+
+def config_keys(class_name: str) -> list[str] | None:
+    """The keys of the structured config named ``class_name`` (``TaylorGreenConf``,
+    ``OrthogonalProjectionConf``: a scene's config class or one that
+    :func:`~taichi_sph2.config.structured.config_of` made), without ``_target_`` and
+    ``_partial_``; None if no such config exists."""
+    from dataclasses import fields
+
+    from taichi_sph2.config.structured import _made
+    from taichi_sph2.scenes.base import scene_classes
+
+    candidates = [c.Config for c in scene_classes().values()] + list(_made.values())
+    for c in candidates:
+        if c.__name__ == class_name:
+            return [f.name for f in fields(c) if f.name not in ("_target_", "_partial_")]
+    return None
+
+
+def unknown_key(path: str, class_name: str | None) -> str | None:
+    """The message for ``path=...`` (``scene.dxx``) that the config does not have: the node's
+    valid keys and the closest one, or, for a root name (``regulariser``), the closest group;
+    None if nothing better than Hydra's own message can be said."""
+    import difflib
+
+    from taichi_sph2.config.schema import GROUPS
+
+    parent, _, key = path.rpartition(".")
+    if not parent:   # a group or root key that does not exist
+        names = sorted({*GROUPS, "experiment", "sweep", "debug", "launcher", "study", "restart"})
+        close = difflib.get_close_matches(key, names, n=1)
+        hint = f"; did you mean {close[0]}?" if close else ""
+        return (f"{path} is not a config group or key (the groups: {', '.join(names)}){hint}")
+    keys = config_keys(class_name) if class_name else None
+    if keys is None:
+        return None
+    close = difflib.get_close_matches(key, keys, n=1)
+    hint = f"; did you mean {parent}.{close[0]}?" if close else ""
+    return f"{path} is not an option of {parent} (its options: {', '.join(keys)}){hint}"
