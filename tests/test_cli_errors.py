@@ -49,8 +49,10 @@ def test_hydra_errors_are_one_line_without_schema_names(tmp_path, args, names):
 
 @pytest.mark.parametrize("args,typed,means", [
     (["scene.dxx=0.1"], "scene.dxx", "did you mean scene.dx?"),
-    (["regulariser=adaptive"], "regulariser", "did you mean regularizer?"),
-    (["scheme.projection.rtoll=1"], "scheme.projection.rtoll", "scheme.projection.rtol?"),
+    pytest.param(["regulariser=adaptive"], "regulariser", "did you mean regularizer?",
+                 marks=pytest.mark.slow),   # a CLI run each: the default tier keeps one
+    pytest.param(["scheme.projection.rtoll=1"], "scheme.projection.rtoll",
+                 "scheme.projection.rtol?", marks=pytest.mark.slow),
 ])
 def test_a_misspelt_key_or_group_names_what_was_typed_and_the_way_out(tmp_path, args, typed,
                                                                       means):

@@ -88,6 +88,7 @@ def test_the_isph_step_places_the_predictor_first_and_the_corrector_before_shift
     assert names[-1] == "position_update" and "predict" not in names, names
 
 
+@pytest.mark.slow   # two runs (10 s): the default tier keeps its 3 minutes
 def test_the_predictor_removes_the_time_level_offset_of_err_u(tmp_path):
     """Issue #38: ERR u measures u^{n+1} at x^{n+1}; ``position_update`` computes it on x^n,
     an offset of about 2.25 dt in ERR u (BENCHMARKS.md §23) that the predictor removes: on

@@ -2,8 +2,9 @@
 any work by the config build (exit 2, one line) with a message that names what the user can
 type. A crash (a run that ends ``failed``: an exception inside the step) fails here.
 
-The default tier checks every refusal (the config build only, NumPy, seconds) and the command
-line for the pair that used to crash; the slow tier runs every accepted pair at debug=tiny."""
+The default tier checks the probe's pairs (the config build only); the slow tier every
+refusal, the command line for the pair that used to crash, and every accepted pair at
+debug=tiny."""
 
 import re
 from pathlib import Path
@@ -75,6 +76,7 @@ def test_the_probes_pairs_are_refused_with_their_reason(scene, scheme, needle):
     assert msg is not None and needle in msg, msg
 
 
+@pytest.mark.slow   # a CLI run: the refusal itself is in the default tier (above)
 def test_static_on_the_dam_break_is_one_line_and_exit_2(tmp_path):
     """The probe's crash, through the command line: exit 2, one line, nothing written."""
     from test_cli_errors import _cli, _one_error_line
