@@ -157,7 +157,9 @@ def layout(dim: int):
     rng = np.random.default_rng(2026)
     x = (g + rng.uniform(-0.3, 0.3, g.shape) * dx) % 1.0
     if nudge():
-        x = (x + nudge() * dx * np.random.default_rng(0).uniform(-0.5, 0.5, x.shape)) % 1.0
+        from taichi_sph2.scenes.base import jittered
+
+        x = jittered(x, nudge(), dx, 0) % 1.0
     k = 2 * np.pi
     f = np.stack([np.sin(k * x[:, 0]) * np.cos(k * x[:, 1]),
                   np.cos(k * x[:, 0]) + x[:, -1] ** 2], axis=1)
@@ -286,27 +288,19 @@ def write(case, data) -> None:
 
 def differences(case, data) -> str:
     """'' if ``data`` equals the case's file bit for bit, else the columns or fields that
-    differ (with the largest relative difference)."""
-    import io
-
+    differ (with the largest relative difference, :func:`deviations`)."""
     p = path_of(case)
-    if case[0] == "api":
-        ref = np.load(p)
-        return ", ".join(k for k in FIELDS if not np.array_equal(data[k], ref[k], equal_nan=True))
-    if data.to_csv(index=False) == p.read_text():
+    if case[0] == "run" and data.to_csv(index=False) == p.read_text():
         return ""
-    got, ref = pd.read_csv(io.StringIO(data.to_csv(index=False))), pd.read_csv(p)
-    if len(got) != len(ref):
-        return f"{len(got)} rows, the golden file has {len(ref)}"
-    out = []
-    for c in ref.columns:
-        if c in got and ref[c].dtype.kind in "fi" and got[c].dtype.kind in "fi":
-            x, y = got[c].to_numpy(float), ref[c].to_numpy(float)
-            if not np.array_equal(x, y, equal_nan=True):
-                rel = np.abs(x - y) / np.maximum(np.abs(y), 1e-300)
-                out.append(f"{c} ({np.nanmax(rel):.1e})")
-        elif c not in got or got[c].tolist() != ref[c].tolist():
-            out.append(c)
+    dev = deviations(case, data)
+    if "rows" in dev:
+        return "another number of rows than the golden file"
+    out = [f"{k} ({e:.1e})" for k, (e, _) in dev.items() if e > 0]
+    if case[0] == "api":
+        ref = np.load(p)   # bit for bit, NaNs alike (a NaN's deviation is 0)
+        out += [k for k in FIELDS if k not in dev or (dev[k][0] == 0 and not np.array_equal(
+            data[k], ref[k], equal_nan=True))]
+        return ", ".join(out)
     return ", ".join(out) or "text only"
 
 

@@ -68,7 +68,7 @@ class RunProgress:
             g["next"] = step + max(1, int(round(LOG_EVERY * g["n"])))
             return
         done = step
-        if done < g["next"] and done < g["n"]:
+        if done < min(g["next"], g["n"]):
             return
         g["next"] = done + max(1, int(round(LOG_EVERY * g["n"])))
         el = time.perf_counter() - g["t0"]

@@ -155,11 +155,17 @@ def build_scene(cls, params: dict, support: float | None = None) -> SceneSetup:
         raise ValueError(f"scene.perturb_seed={seed} must be an integer >= 0")
     if eps > 0:
         fluid = sc.kind == KINDS["fluid"]
-        rng = np.random.default_rng(int(seed))
         x = sc.x.copy()
-        x[fluid] += eps * sc.dx * rng.uniform(-0.5, 0.5, (int(fluid.sum()), sc.dim))
+        x[fluid] = jittered(x[fluid], eps, sc.dx, int(seed))
         sc.x = sc.domain.wrap(x)
     return sc
+
+
+def jittered(x: np.ndarray, eps: float, dx: float, seed: int) -> np.ndarray:
+    """``x + eps dx U[-1/2, 1/2]^d`` with ``numpy.random.default_rng(seed)`` (unwrapped): the
+    jitter of ``scene.perturb`` (:func:`build_scene`), and of the golden API layouts under a
+    nudge (scripts/make_golden.py)."""
+    return x + eps * dx * np.random.default_rng(seed).uniform(-0.5, 0.5, x.shape)
 
 
 def periodic_box_lattice(dx: float, dim: int, lower=-1.0, length=2.0):
